@@ -1,0 +1,36 @@
+cmake_minimum_required(VERSION 3.25)
+project(libplanet VERSION 0.1.0
+        DESCRIPTION "Planetary-scale terrain on cube maps"
+        LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PLANET_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(PLANET_BUILD_BENCH "Build the Google Benchmark programs" ON)
+option(PLANET_BUILD_TOOLS "Build the planet-tile command line tool" ON)
+
+include(GNUInstallDirs)
+include(cmake/PlanetDependencies.cmake)
+
+# Warnings for the project's own code only (not for imported targets).
+add_library(planet_warnings INTERFACE)
+target_compile_options(planet_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+
+add_subdirectory(libplanet)
+if(PLANET_BUILD_TOOLS)
+  add_subdirectory(tools)
+endif()
+if(PLANET_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(PLANET_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

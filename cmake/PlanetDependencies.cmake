@@ -1,0 +1,18 @@
+# Every outside dependency is a Debian 12 package (see scripts/install-deps.sh).
+# Facts about each are in ../shared/design/dependencies.md.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GeographicLib REQUIRED IMPORTED_TARGET geographiclib)
+
+if(PLANET_BUILD_TOOLS OR PLANET_BUILD_TESTS)
+  find_package(CLI11 CONFIG REQUIRED)
+  find_package(nlohmann_json 3 CONFIG REQUIRED)
+endif()
+if(PLANET_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+endif()
+if(PLANET_BUILD_BENCH)
+  find_package(benchmark CONFIG REQUIRED)
+  # S2 is a benchmark-only comparison; libs2-dev ships no CMake config.
+  find_path(S2_INCLUDE_DIR s2/s2cell_id.h)
+  find_library(S2_LIBRARY s2)
+endif()

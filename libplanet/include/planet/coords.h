@@ -1,0 +1,175 @@
+// libplanet: the coordinate chain.
+//
+// This header names every coordinate system libplanet uses, in the order data
+// flows through them when a place on the planet is looked up in a pyramid,
+// and holds the small conversions between neighbours in the chain. Each
+// conversion is named after the step it takes (FaceUVToDirection, ...).
+//
+//  1. Geodetic (lat, lon), degrees.
+//     lat in [-90, 90] (north positive), lon in [-180, 180) (east positive);
+//     any finite longitude is accepted and wrapped. Geodetic latitude is the
+//     angle between the body's ellipsoid normal and the equatorial plane.
+//     Heights, where they occur, are metres along that normal.
+//
+//  2. ECEF (X, Y, Z), metres. Body-fixed, right-handed, origin at the centre:
+//     +X points to (lat 0, lon 0), +Y to (lat 0, lon 90 E), +Z to the north
+//     pole. Conversions 1 <-> 2 are GeographicLib's (see body.h).
+//
+//  3. Direction d, a unit vector in the ECEF axes: the ray from the centre
+//     through the surface point. For an ellipsoid this is the *geocentric*
+//     direction, not the ellipsoid normal, exactly as PROJ's `qsc` does, so
+//     that the cube is centred on the body and each face covers one sixth of
+//     the directions. For a sphere the two coincide.
+//
+//  4. (face, u, v): the standard cube map (gnomonic projection of d onto the
+//     face's plane), u, v in [-1, 1]. Faces follow the survey's order:
+//
+//        face  normal  u axis  v axis   centre (lat, lon)
+//          0     +X      +Y      +Z       (0, 0)
+//          1     -X      -Y      +Z       (0, 180)
+//          2     +Y      -X      +Z       (0, 90)
+//          3     -Y      +X      +Z       (0, -90)
+//          4     +Z      +Y      -X       north pole
+//          5     -Z      +Y      +X       south pole
+//
+//     u = (d . u_axis) / (d . normal), v = (d . v_axis) / (d . normal).
+//     Every frame is right-handed (u_axis x v_axis = normal), so a face seen
+//     from outside the planet has u to the right and v up. On the four
+//     equatorial faces u points east and v north. The north face continues
+//     face 0 upwards (its v = -1 edge is face 0's v = +1 edge, same u), the
+//     south face continues face 0 downwards (its v = +1 edge is face 0's
+//     v = -1 edge, same u).
+//
+//     Edge rule: a direction lies on the face whose axis has the largest
+//     absolute component; where several tie (points exactly on a cube edge
+//     or corner) the face with the lowest number wins. So an edge point
+//     between faces 0 and 2 belongs to face 0, and the corner shared by
+//     faces 0, 2 and 4 belongs to face 0.
+//
+//  5. (face, u', v'): adjusted coordinates of the chosen mapping (mapping.h),
+//     u', v' in [-1, 1]. The mapping moves points within a face and keeps the
+//     face's edges and corners fixed; the gnomonic mapping is the identity.
+//     Tiles and pixels are regular grids in (u', v').
+//
+//  6. (face, s, t): image coordinates of a face, s, t in [0, 1]:
+//     s = (u' + 1) / 2 grows to the right, t = (1 - v') / 2 grows downwards
+//     (image rows), so an equatorial face's image shows north up and east to
+//     the right.
+//
+//  7. Tile (face, level, x, y): level L >= 0 splits a face into 2^L x 2^L
+//     tiles; x = floor(s 2^L), y = floor(t 2^L), both in [0, 2^L), with y = 0
+//     the top row. Points with s = 1 (t = 1) go to the last column (row).
+//     See tile.h for keys, ids, neighbours and bounds.
+//
+//  8. Pixel (px, py) within a tile of N x N interior pixels and a border of B
+//     pixels: the stored image is (N + 2B) x (N + 2B). Continuous pixel
+//     coordinates follow the pixel-is-area convention: stored pixel (i, j)
+//     covers [i, i + 1) x [j, j + 1) and its centre is (i + 0.5, j + 0.5).
+//     px = (s 2^L - x) N + B, py = (t 2^L - y) N + B. Interior pixels are
+//     those with B <= px, py < N + B; border pixels repeat the neighbouring
+//     tiles' samples (across cube edges too).
+#pragma once
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+
+namespace planet {
+
+/// A cube face number, 0..5, in the order of the table above.
+using Face = int;
+
+/// Number of cube faces.
+inline constexpr int kFaceCount = 6;
+
+/// A 3-vector in the ECEF axes (a direction, or a position in metres).
+struct Vec3 {
+  double x = 0, y = 0, z = 0;
+};
+
+/// A point on a face: standard (u, v) or adjusted (u', v'), in [-1, 1].
+template <typename T>
+struct FaceUV {
+  Face face = 0;
+  T u = 0;
+  T v = 0;
+};
+
+/// The axes of one face in ECEF: outward normal, u axis, v axis (unit
+/// vectors along the coordinate axes).
+struct FaceFrame {
+  Vec3 normal, u_axis, v_axis;
+};
+
+/// The frame of `face` (0..5), as in the table at the top of this header.
+constexpr FaceFrame GetFaceFrame(Face face) {
+  constexpr FaceFrame kFrames[kFaceCount] = {
+      {{1, 0, 0}, {0, 1, 0}, {0, 0, 1}},    // 0: +X
+      {{-1, 0, 0}, {0, -1, 0}, {0, 0, 1}},  // 1: -X
+      {{0, 1, 0}, {-1, 0, 0}, {0, 0, 1}},   // 2: +Y
+      {{0, -1, 0}, {1, 0, 0}, {0, 0, 1}},   // 3: -Y
+      {{0, 0, 1}, {0, 1, 0}, {-1, 0, 0}},   // 4: +Z
+      {{0, 0, -1}, {0, 1, 0}, {1, 0, 0}},   // 5: -Z
+  };
+  return kFrames[face];
+}
+
+/// The face that a (not necessarily unit, non-zero) direction lies on, by the
+/// edge rule above: largest absolute component, ties to the lowest face.
+inline Face DirectionToFace(const Vec3& d) {
+  const double ax = std::fabs(d.x), ay = std::fabs(d.y), az = std::fabs(d.z);
+  if (ax >= ay && ax >= az) return d.x >= 0 ? 0 : 1;
+  if (ay >= az) return d.y >= 0 ? 2 : 3;
+  return d.z >= 0 ? 4 : 5;
+}
+
+/// Standard (u, v) of direction d on the given face. d need not be unit
+/// length; d . normal must be positive (d on or near that face).
+inline FaceUV<double> DirectionToFaceUV(Face face, const Vec3& d) {
+  // Every frame axis is a signed coordinate axis, so each dot product is a
+  // signed component: exact, no rounding beyond the division.
+  switch (face) {
+    case 0: return {0, d.y / d.x, d.z / d.x};
+    case 1: return {1, d.y / d.x, -d.z / d.x};
+    case 2: return {2, -d.x / d.y, d.z / d.y};
+    case 3: return {3, -d.x / d.y, -d.z / d.y};
+    case 4: return {4, d.y / d.z, -d.x / d.z};
+    default: return {5, -d.y / d.z, -d.x / d.z};
+  }
+}
+
+/// Face and standard (u, v) of a non-zero direction, by the edge rule.
+inline FaceUV<double> DirectionToFaceUV(const Vec3& d) {
+  return DirectionToFaceUV(DirectionToFace(d), d);
+}
+
+/// The (not normalised) direction normal + u u_axis + v v_axis of a
+/// standard face point; its length is sqrt(1 + u^2 + v^2).
+inline Vec3 FaceUVToDirectionUnnormalized(Face face, double u, double v) {
+  switch (face) {
+    case 0: return {1, u, v};
+    case 1: return {-1, -u, v};
+    case 2: return {-u, 1, v};
+    case 3: return {u, -1, v};
+    case 4: return {-v, u, 1};
+    default: return {v, u, -1};
+  }
+}
+
+/// The unit direction of a standard face point (face, u, v).
+inline Vec3 FaceUVToDirection(Face face, double u, double v) {
+  Vec3 d = FaceUVToDirectionUnnormalized(face, u, v);
+  const double inv = 1.0 / std::sqrt(1.0 + u * u + v * v);
+  return {d.x * inv, d.y * inv, d.z * inv};
+}
+
+/// Image coordinate s in [0, 1] (rightwards) of adjusted u' in [-1, 1].
+constexpr double UToS(double u) { return 0.5 * (u + 1.0); }
+/// Image coordinate t in [0, 1] (downwards) of adjusted v' in [-1, 1].
+constexpr double VToT(double v) { return 0.5 * (1.0 - v); }
+/// Adjusted u' of image coordinate s.
+constexpr double SToU(double s) { return 2.0 * s - 1.0; }
+/// Adjusted v' of image coordinate t.
+constexpr double TToV(double t) { return 1.0 - 2.0 * t; }
+
+}  // namespace planet

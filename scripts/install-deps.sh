@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package libplanet needs to build, test and
+# benchmark. Run as root on a fresh Debian 12 machine; it is idempotent.
+set -euo pipefail
+packages=(
+  cmake g++ make pkg-config git
+  libgeographiclib-dev        # geodesy
+  libcli11-dev nlohmann-json3-dev   # planet-tile CLI and JSON output
+  libgtest-dev libgmock-dev   # tests
+  libbenchmark-dev libs2-dev  # benchmarks (S2 only as a comparison)
+)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -gt 0 ]; then
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -q
+  apt-get install -y -q --no-install-recommends "${missing[@]}"
+fi
