@@ -9,9 +9,20 @@ target_include_directories(planet PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(planet PUBLIC cxx_std_20)
-target_link_libraries(planet PRIVATE planet_warnings)
+target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>)
 
 install(TARGETS planet EXPORT libplanetTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
 install(DIRECTORY include/planet DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+
+# find_package(libplanet) support.
+include(CMakePackageConfigHelpers)
+set(PLANET_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/libplanet)
+install(EXPORT libplanetTargets NAMESPACE planet:: DESTINATION ${PLANET_CMAKE_DIR})
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/libplanetConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfig.cmake INSTALL_DESTINATION ${PLANET_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/libplanetConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfigVersion.cmake DESTINATION ${PLANET_CMAKE_DIR})

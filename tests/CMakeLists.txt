@@ -9,3 +9,30 @@ endfunction()
 
 planet_test(mapping_test mapping_test.cc)
 planet_test(distortion_test distortion_test.cc)
+
+# End-to-end tests of the command line tool.
+function(planet_cli_test name)
+  planet_test(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_definitions(${name} PRIVATE PLANET_TILE_PATH="$<TARGET_FILE:planet-tile>")
+  add_dependencies(${name} planet-tile)
+endfunction()
+planet_cli_test(cli_map_test cli_map_test.cc)
+
+# find_package(libplanet) from an installed copy, as an engine would use it.
+set(PLANET_CONSUMER_DIR ${CMAKE_CURRENT_BINARY_DIR}/consumer)
+add_test(NAME package.install
+  COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${PLANET_CONSUMER_DIR}/prefix)
+add_test(NAME package.find_package
+  COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/consumer -B ${PLANET_CONSUMER_DIR}/build
+          -DCMAKE_PREFIX_PATH=${PLANET_CONSUMER_DIR}/prefix -DCMAKE_BUILD_TYPE=Release)
+add_test(NAME package.build
+  COMMAND ${CMAKE_COMMAND} --build ${PLANET_CONSUMER_DIR}/build)
+add_test(NAME package.run COMMAND ${PLANET_CONSUMER_DIR}/build/consumer)
+set_tests_properties(package.install PROPERTIES FIXTURES_SETUP planet_installed)
+set_tests_properties(package.find_package PROPERTIES FIXTURES_REQUIRED planet_installed
+  FIXTURES_SETUP planet_consumer_configured)
+set_tests_properties(package.build PROPERTIES FIXTURES_REQUIRED planet_consumer_configured
+  FIXTURES_SETUP planet_consumer_built)
+set_tests_properties(package.run PROPERTIES FIXTURES_REQUIRED planet_consumer_built
+  PASS_REGULAR_EXPRESSION "^algebraic\\(0.87\\) ")
