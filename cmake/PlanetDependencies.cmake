@@ -1,7 +1,9 @@
 # Every outside dependency is a Debian 12 package (see scripts/install-deps.sh).
 # Facts about each are in ../shared/design/dependencies.md.
 find_package(PkgConfig REQUIRED)
+find_package(Threads REQUIRED)
 pkg_check_modules(GeographicLib REQUIRED IMPORTED_TARGET geographiclib)
+include(${CMAKE_CURRENT_LIST_DIR}/PlanetImageDependencies.cmake)
 
 if(PLANET_BUILD_TOOLS OR PLANET_BUILD_TESTS)
   find_package(CLI11 CONFIG REQUIRED)

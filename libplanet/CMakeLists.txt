@@ -2,6 +2,8 @@
 add_library(planet
   src/mapping.cc
   src/distortion.cc
+  src/raster.cc
+  src/geotiff.cc
 )
 add_library(planet::planet ALIAS planet)
 set_target_properties(planet PROPERTIES EXPORT_NAME planet OUTPUT_NAME planet)
@@ -9,7 +11,11 @@ target_include_directories(planet PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(planet PUBLIC cxx_std_20)
-target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>)
+# OpenImageIO's headers switch fmt to header-only without exceptions: keep
+# them on, or a bad runtime format string aborts the process.
+target_compile_definitions(planet PRIVATE FMT_EXCEPTIONS=1)
+target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>
+  PkgConfig::GeographicLib OpenImageIO::OpenImageIO planet_geotiff Threads::Threads)
 
 install(TARGETS planet EXPORT libplanetTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
@@ -25,4 +31,5 @@ configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/libplanetConfig.cmake.
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/libplanetConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfig.cmake
-  ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfigVersion.cmake DESTINATION ${PLANET_CMAKE_DIR})
+  ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfigVersion.cmake
+  ${PROJECT_SOURCE_DIR}/cmake/PlanetImageDependencies.cmake DESTINATION ${PLANET_CMAKE_DIR})

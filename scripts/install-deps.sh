@@ -5,6 +5,8 @@ set -euo pipefail
 packages=(
   cmake g++ make pkg-config git
   libgeographiclib-dev        # geodesy
+  libopenimageio-dev          # pixels in and out
+  libgeotiff-dev libtiff-dev  # GeoTIFF georeferencing
   libcli11-dev nlohmann-json3-dev   # planet-tile CLI and JSON output
   libgtest-dev libgmock-dev   # tests
   libbenchmark-dev libs2-dev  # benchmarks (S2 only as a comparison)

@@ -4,11 +4,14 @@ function(planet_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE planet::planet planet_warnings GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/libplanet/src)
+  target_compile_definitions(${name} PRIVATE PLANET_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 planet_test(mapping_test mapping_test.cc)
 planet_test(distortion_test distortion_test.cc)
+planet_test(raster_test raster_test.cc)
+target_link_libraries(raster_test PRIVATE planet_geotiff)
 
 # End-to-end tests of the command line tool.
 function(planet_cli_test name)

@@ -163,6 +163,48 @@ inline Vec3 FaceUVToDirection(Face face, double u, double v) {
   return {d.x * inv, d.y * inv, d.z * inv};
 }
 
+/// The face and in-face adjusted coordinates of a point given in the
+/// *unfolded* adjusted coordinates of `face`, where |u'| or |v'| may exceed 1
+/// (tile borders reach across face edges). A point beyond an edge is folded
+/// over that cube edge onto the neighbouring face at the same depth from the
+/// edge, in the neighbour's adjusted coordinates, with the along-edge
+/// coordinate kept: since every mapping keeps edges fixed and treats the
+/// faces alike, the neighbour's pixel grid continues this face's. A point
+/// beyond two edges (past a cube corner, where only three faces meet) folds
+/// across the edge it is further beyond and is then clamped onto that face.
+/// Points within [-1, 1]^2 are returned unchanged.
+inline FaceUV<double> UnfoldAdjusted(Face face, double u, double v) {
+  for (int pass = 0; pass < 2; ++pass) {
+    const double eu = std::fabs(u) - 1, ev = std::fabs(v) - 1;
+    if (eu <= 0 && ev <= 0) return {face, u, v};
+    if (pass == 1) {  // past a corner: clamp onto the face reached
+      return {face, std::fmax(-1.0, std::fmin(1.0, u)), std::fmax(-1.0, std::fmin(1.0, v))};
+    }
+    const FaceFrame f = GetFaceFrame(face);
+    // The cube point face + u u_axis + v v_axis lies in this face's plane,
+    // beyond the edge whose outward axis is `out`; fold it onto the face
+    // whose normal is `out`: depth d past the edge becomes depth d into it.
+    const bool across_u = eu >= ev;
+    const double w = across_u ? u : v;
+    const Vec3 out = across_u ? f.u_axis : f.v_axis;
+    const double sign = w > 0 ? 1 : -1;
+    const double depth = std::fabs(w) - 1;
+    const Vec3 n = {sign * out.x, sign * out.y, sign * out.z};  // neighbour's normal
+    const Vec3 along = across_u ? f.v_axis : f.u_axis;
+    const double a = across_u ? v : u;  // along-edge coordinate
+    // Folded cube point: n + (1 - depth) * normal + a * along.
+    const Vec3 p = {n.x + (1 - depth) * f.normal.x + a * along.x,
+                    n.y + (1 - depth) * f.normal.y + a * along.y,
+                    n.z + (1 - depth) * f.normal.z + a * along.z};
+    const Face next = DirectionToFace(n);
+    const FaceFrame g = GetFaceFrame(next);
+    face = next;
+    u = p.x * g.u_axis.x + p.y * g.u_axis.y + p.z * g.u_axis.z;
+    v = p.x * g.v_axis.x + p.y * g.v_axis.y + p.z * g.v_axis.z;
+  }
+  return {face, u, v};
+}
+
 /// Image coordinate s in [0, 1] (rightwards) of adjusted u' in [-1, 1].
 constexpr double UToS(double u) { return 0.5 * (u + 1.0); }
 /// Image coordinate t in [0, 1] (downwards) of adjusted v' in [-1, 1].

@@ -1,0 +1,156 @@
+// libplanet: equirectangular raster input.
+//
+// A RasterSource is one input raster: what it is (RasterSpec: size, channels,
+// sample type, nodata, scale/offset, and where its pixels lie on the body,
+// GeoReference) and its pixels, read through OpenImageIO in blocks that a
+// byte-bounded LRU cache keeps, so that inputs larger than memory work.
+// GeoTIFF georeferencing is read with libgeotiff/libtiff; images without it
+// (JPEG, PNG, plain TIFF) take an Extent from the caller.
+//
+// Pixel coordinates follow the pixel-is-area convention of coords.h: pixel
+// (i, j) covers [i, i + 1) x [j, j + 1), its centre is (i + 0.5, j + 0.5),
+// column 0 is the west edge and row 0 the north edge.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace planet {
+
+/// Bad or unusable input data (a missing, corrupt or unsupported file, a
+/// georeferencing we refuse): the message names the input and the problem.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The sample types libplanet reads.
+enum class SampleType : std::uint8_t { kUInt8, kUInt16, kInt16, kFloat32, kFloat64 };
+
+/// Lower-case name of a sample type ("uint8", ..., "float64").
+const char* SampleTypeName(SampleType type);
+
+/// A lat/lon rectangle in degrees: west, south, east, north. east may exceed
+/// 180 (or be less than west + 360 after wrapping) for rectangles that cross
+/// the antimeridian; a global extent is (-180, -90, 180, 90).
+struct Extent {
+  double west = -180, south = -90, east = 180, north = 90;
+  /// Parses "W,S,E,N" (degrees). Throws std::invalid_argument naming the
+  /// problem (not four numbers, south >= north, latitudes outside [-90, 90],
+  /// east <= west, a width over 360 degrees).
+  static Extent Parse(const std::string& text);
+};
+
+/// Where a raster's pixels lie: a regular latitude/longitude grid, always in
+/// the pixel-is-area convention (a PixelIsPoint file is converted on open).
+struct GeoReference {
+  double west = -180;      ///< longitude of the west edge of column 0, degrees
+  double north = 90;       ///< latitude of the north edge of row 0, degrees
+  double lon_step = 1;     ///< degrees of longitude per column, > 0
+  double lat_step = 1;     ///< degrees of latitude per row (rows run south), > 0
+  bool pixel_is_point = false;  ///< the file declared PixelIsPoint (informational)
+  std::string crs;         ///< e.g. "EPSG:4326", "user-defined geographic", "--extent"
+  /// Semi-axes (metres) of the CRS's ellipsoid where the file names one
+  /// (0 when unknown); the body of the build defines the geometry, this is
+  /// only compared with it to warn.
+  double crs_semi_major = 0, crs_semi_minor = 0;
+
+  /// Columns in 360 degrees of longitude when that is a whole number of
+  /// columns no larger than the raster (a global raster: longitudes wrap);
+  /// 0 otherwise.
+  int PeriodColumns(int width) const;
+};
+
+/// What a raster is.
+struct RasterSpec {
+  std::string path;
+  int width = 0, height = 0;
+  int channels = 0;            ///< 1 grey, 2 grey+alpha, 3 RGB, 4 RGBA
+  SampleType type = SampleType::kUInt8;
+  GeoReference geo;
+  std::optional<double> nodata;  ///< raw sample value meaning "no data" (GDAL_NODATA)
+  double scale = 1, offset = 0;  ///< value = raw * scale + offset (GDAL metadata)
+  bool tiled = false;
+  int tile_width = 0, tile_height = 0;  ///< for tiled files
+  std::string format;             ///< OpenImageIO's format name ("tiff", "jpeg", ...)
+
+  /// Whether colour channels are sRGB-encoded 8-bit values that blocks
+  /// decode to linear light (see RasterOpenOptions::srgb).
+  bool srgb = false;
+
+  /// Whether the last channel is alpha (2 or 4 channels).
+  bool has_alpha() const { return channels == 2 || channels == 4; }
+};
+
+/// Options for opening a raster.
+struct RasterOpenOptions {
+  /// Extent of an image that has no georeferencing (--extent / --global).
+  /// For a georeferenced file it must be unset (a mismatch would be silent).
+  std::optional<Extent> extent;
+  /// Byte budget of the decoded-block cache (--cache-mb).
+  std::size_t cache_bytes = std::size_t(512) << 20;
+  /// Whether 8-bit colour is sRGB to decode to linear light; unset: yes for
+  /// uint8 with 3 or 4 channels (imagery), no otherwise. Only uint8 can be.
+  std::optional<bool> srgb;
+  /// Receives warnings (lossy float64, CRS ellipsoid differs, ...).
+  std::function<void(const std::string&)> warn;
+};
+
+/// One decoded block of a raster: float32 samples, channel-interleaved,
+/// `width` x `height` pixels from (x0, y0). Values are raw * scale + offset;
+/// sRGB imagery is decoded to linear light in [0, 1], alpha to [0, 1] and
+/// colour premultiplied by alpha. A pixel whose raw value equals the nodata
+/// value holds NaN in every channel.
+struct RasterBlock {
+  int x0 = 0, y0 = 0, width = 0, height = 0, channels = 0;
+  std::vector<float> values;
+  const float* Pixel(int x, int y) const {
+    return values.data() + (static_cast<std::size_t>(y - y0) * width + (x - x0)) * channels;
+  }
+};
+
+/// Cache statistics, for tests and benchmarks.
+struct RasterCacheStats {
+  std::size_t block_reads = 0;   ///< blocks decoded from the file
+  std::size_t hits = 0;          ///< block requests served from the cache
+  std::size_t bytes_read = 0;    ///< decoded bytes produced
+  std::size_t peak_bytes = 0;    ///< largest cache size reached
+};
+
+/// One input raster. Thread-safe: many threads may call Block() at once.
+class RasterSource {
+ public:
+  /// Opens `path` and reads its spec and georeferencing. Throws InputError
+  /// (missing file, not an image, truncated, zero or absurd size,
+  /// unsupported sample type or channel count, a projected CRS, a rotated or
+  /// sheared transform, no georeferencing without options.extent).
+  static std::unique_ptr<RasterSource> Open(const std::string& path,
+                                            const RasterOpenOptions& options = {});
+  ~RasterSource();
+
+  const RasterSpec& spec() const { return spec_; }
+
+  /// Side length of the square blocks the cache holds, pixels.
+  int block_size() const { return block_size_; }
+
+  /// The block holding pixel (x, y) (0 <= x < width, 0 <= y < height),
+  /// decoded on first use. Throws InputError when the file cannot be read.
+  std::shared_ptr<const RasterBlock> Block(int x, int y) const;
+
+  RasterCacheStats cache_stats() const;
+
+ private:
+  RasterSource();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  RasterSpec spec_;
+  int block_size_ = 256;
+};
+
+}  // namespace planet

@@ -1,0 +1,81 @@
+// libplanet: resampling an equirectangular raster onto cube faces.
+//
+// For each output pixel of a face grid, the chain of coords.h runs backwards:
+// image (s, t) -> adjusted (face, u', v') (unfolded across face edges for
+// tile borders) -> Mapping::Inverse -> standard (u, v) -> direction -> Body
+// -> geodetic (lat, lon) -> raster pixel coordinates -> a filtered value.
+//
+// Filtering. Where an output pixel covers at most about one input pixel, the
+// value is the chosen point filter at the pixel centre. Where it covers more
+// (coarse outputs, and near the poles in longitude) the value is the mean of
+// n_a x n_b point samples spread evenly over the output pixel (each through
+// the exact chain), with n along each output axis the pixel's extent in input
+// pixels rounded up (at most ResampleOptions::max_supersample): a box filter
+// over the footprint, so nothing aliases.
+//
+// No data. Input pixels that are nodata, non-finite, or outside the raster
+// never contribute: filters renormalise their weights over the valid
+// neighbours (bicubic falls back to bilinear when a tap is missing). An
+// output sample is valid when the input pixel under it is valid, so coverage
+// follows the input pixels' own area and nodata never bleeds into values.
+// Invalid output pixels are NaN in every channel.
+//
+// Values: elevation in its own units (scale/offset applied), float; sRGB
+// imagery in linear light (see RasterBlock), alpha un-premultiplied on
+// output. Output is identical whatever the thread count.
+#pragma once
+
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include "planet/body.h"
+#include "planet/coords.h"
+#include "planet/mapping.h"
+#include "planet/raster.h"
+
+namespace planet {
+
+/// Point filters.
+enum class ResampleFilter { kNearest, kBilinear, kBicubic };
+
+/// "nearest", "bilinear", "bicubic".
+const char* ResampleFilterName(ResampleFilter filter);
+/// The filter called `name`, if any.
+std::optional<ResampleFilter> ParseResampleFilter(std::string_view name);
+
+/// A regular grid of output pixels on one face, in image coordinates (s, t)
+/// (coords.h step 6): pixel (i, j) covers s in [s0 + i step, s0 + (i+1) step)
+/// and t likewise from t0. The grid may extend past [0, 1] (tile borders):
+/// those pixels lie on the neighbouring faces (UnfoldAdjusted).
+struct FaceGrid {
+  Face face = 0;
+  double s0 = 0, t0 = 0;  ///< image coordinates of the grid's top-left corner
+  double step = 1;        ///< pixel side in s and t
+  int width = 1, height = 1;
+
+  /// The whole face at size x size pixels.
+  static FaceGrid WholeFace(Face face, int size) {
+    return {face, 0.0, 0.0, 1.0 / size, size, size};
+  }
+};
+
+/// Options of Resample.
+struct ResampleOptions {
+  ResampleFilter filter = ResampleFilter::kBilinear;
+  int threads = 0;           ///< worker threads; 0 = all cores
+  int max_supersample = 16;  ///< cap on samples per output pixel axis
+};
+
+/// Fills `out` (grid.width * grid.height * channels floats, channel-
+/// interleaved, rows top to bottom) with `source` resampled onto `grid`
+/// through `mapping` on `body`. Throws InputError if the raster cannot be read.
+void Resample(const RasterSource& source, const Body& body, const Mapping& mapping,
+              const FaceGrid& grid, const ResampleOptions& options, float* out);
+
+/// Convenience: the result as a vector.
+std::vector<float> Resample(const RasterSource& source, const Body& body,
+                            const Mapping& mapping, const FaceGrid& grid,
+                            const ResampleOptions& options = {});
+
+}  // namespace planet

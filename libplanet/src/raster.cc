@@ -1,0 +1,386 @@
+#include "planet/raster.h"
+
+#include <OpenImageIO/imageio.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <list>
+#include <mutex>
+#include <unordered_map>
+
+#include "geotiff.h"
+
+namespace planet {
+namespace {
+
+std::string Quote(const std::string& path) { return "'" + path + "'"; }
+
+// Side limits: 2^22 pixels a side and 2^41 pixels in all (a 1 arc-second
+// global raster is 1296000 x 648000 = 8.4e11 pixels).
+constexpr long long kMaxSide = 1LL << 22;
+constexpr long long kMaxPixels = 1LL << 41;
+
+// sRGB transfer function, decoded to linear light (IEC 61966-2-1).
+float SrgbToLinear(float c) {
+  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+}  // namespace
+
+const char* SampleTypeName(SampleType type) {
+  switch (type) {
+    case SampleType::kUInt8: return "uint8";
+    case SampleType::kUInt16: return "uint16";
+    case SampleType::kInt16: return "int16";
+    case SampleType::kFloat32: return "float32";
+    case SampleType::kFloat64: return "float64";
+  }
+  return "unknown";
+}
+
+Extent Extent::Parse(const std::string& text) {
+  double v[4];
+  std::size_t pos = 0;
+  for (int i = 0; i < 4; ++i) {
+    const std::size_t end = i < 3 ? text.find(',', pos) : text.size();
+    if (end == std::string::npos) {
+      throw std::invalid_argument("extent '" + text + "' is not four numbers W,S,E,N");
+    }
+    const std::string field = text.substr(pos, end - pos);
+    char* stop = nullptr;
+    v[i] = std::strtod(field.c_str(), &stop);
+    if (field.empty() || stop != field.c_str() + field.size() || !std::isfinite(v[i])) {
+      throw std::invalid_argument("extent '" + text + "': '" + field + "' is not a finite number");
+    }
+    pos = end + 1;
+  }
+  Extent e{v[0], v[1], v[2], v[3]};
+  if (e.south < -90 || e.north > 90 || !(e.south < e.north)) {
+    throw std::invalid_argument("extent '" + text +
+                                "': latitudes must satisfy -90 <= south < north <= 90");
+  }
+  if (!(e.west < e.east) || e.east - e.west > 360) {
+    throw std::invalid_argument("extent '" + text +
+                                "': longitudes must satisfy west < east <= west + 360");
+  }
+  return e;
+}
+
+int GeoReference::PeriodColumns(int width) const {
+  const double columns = 360.0 / lon_step;
+  const double rounded = std::round(columns);
+  if (std::fabs(columns - rounded) > 1e-6 * rounded || rounded > width) return 0;
+  return static_cast<int>(rounded);
+}
+
+struct RasterSource::Impl {
+  std::unique_ptr<OIIO::ImageInput> input;  // guarded by io_mutex
+  std::mutex io_mutex;
+  OIIO::TypeDesc file_type;
+  std::function<void(const std::string&)> warn;
+  std::atomic<bool> warned_range{false};
+
+  // The LRU cache of decoded blocks, keyed by block row * columns + column.
+  std::mutex cache_mutex;
+  std::list<long long> lru;  // most recent first
+  struct Entry {
+    std::shared_ptr<const RasterBlock> block;
+    std::list<long long>::iterator position;
+  };
+  std::unordered_map<long long, Entry> blocks;
+  std::size_t bytes = 0, budget = 0;
+  RasterCacheStats stats;
+
+  void Insert(long long key, std::shared_ptr<const RasterBlock> block) {
+    std::lock_guard lock(cache_mutex);
+    if (blocks.count(key)) return;
+    lru.push_front(key);
+    bytes += block->values.size() * sizeof(float);
+    stats.bytes_read += block->values.size() * sizeof(float);
+    ++stats.block_reads;
+    blocks.emplace(key, Entry{std::move(block), lru.begin()});
+    // Evict least recently used blocks, keeping at least the new one.
+    while (bytes > budget && lru.size() > 1) {
+      const long long old = lru.back();
+      lru.pop_back();
+      auto it = blocks.find(old);
+      bytes -= it->second.block->values.size() * sizeof(float);
+      blocks.erase(it);
+    }
+    stats.peak_bytes = std::max(stats.peak_bytes, bytes);
+  }
+
+  std::shared_ptr<const RasterBlock> Find(long long key) {
+    std::lock_guard lock(cache_mutex);
+    auto it = blocks.find(key);
+    if (it == blocks.end()) return nullptr;
+    lru.splice(lru.begin(), lru, it->second.position);
+    ++stats.hits;
+    return it->second.block;
+  }
+};
+
+RasterSource::RasterSource() : impl_(std::make_unique<Impl>()) {}
+RasterSource::~RasterSource() = default;
+
+std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
+                                                 const RasterOpenOptions& options) {
+  struct stat st {};
+  if (stat(path.c_str(), &st) != 0) {
+    throw InputError("cannot open " + Quote(path) + ": " + std::strerror(errno));
+  }
+  if (S_ISDIR(st.st_mode)) throw InputError("cannot open " + Quote(path) + ": it is a directory");
+  if (access(path.c_str(), R_OK) != 0) {
+    throw InputError("cannot open " + Quote(path) + ": " + std::strerror(errno));
+  }
+  if (st.st_size == 0) throw InputError(Quote(path) + ": empty file, not an image");
+
+  std::unique_ptr<RasterSource> source(new RasterSource());
+  Impl& impl = *source->impl_;
+  impl.warn = options.warn;
+  impl.budget = options.cache_bytes;
+  impl.input = OIIO::ImageInput::open(path);
+  if (!impl.input) {
+    std::string why = OIIO::geterror();
+    if (why.empty()) why = "unknown format";
+    // A file that starts like a TIFF but does not open is damaged.
+    char magic[4] = {};
+    if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+      const std::size_t n = std::fread(magic, 1, 4, f);
+      std::fclose(f);
+      if (n == 4 && (std::memcmp(magic, "II*\0", 4) == 0 || std::memcmp(magic, "MM\0*", 4) == 0 ||
+                     std::memcmp(magic, "II+\0", 4) == 0 || std::memcmp(magic, "MM\0+", 4) == 0)) {
+        throw InputError(Quote(path) + ": corrupt or truncated TIFF file: its directory cannot be read");
+      }
+    }
+    throw InputError(Quote(path) + ": not an image that can be read (" + why + ")");
+  }
+  const OIIO::ImageSpec& s = impl.input->spec();
+  RasterSpec& spec = source->spec_;
+  spec.path = path;
+  spec.format = impl.input->format_name();
+  spec.width = s.width;
+  spec.height = s.height;
+  spec.channels = s.nchannels;
+  if (s.width <= 0 || s.height <= 0 || s.width > kMaxSide || s.height > kMaxSide ||
+      static_cast<long long>(s.width) * s.height > kMaxPixels) {
+    throw InputError(Quote(path) + ": unusable size " + std::to_string(s.width) + " x " +
+                     std::to_string(s.height) + " pixels (each side must be 1.." +
+                     std::to_string(kMaxSide) + ")");
+  }
+  if (s.nchannels < 1 || s.nchannels > 4) {
+    throw InputError(Quote(path) + ": " + std::to_string(s.nchannels) +
+                     " channels are not supported (1 grey, 2 grey+alpha, 3 RGB, 4 RGBA)");
+  }
+  if (!s.channelformats.empty()) {
+    for (const auto& f : s.channelformats) {
+      if (f != s.format) {
+        throw InputError(Quote(path) + ": channels of different sample types are not supported");
+      }
+    }
+  }
+  impl.file_type = s.format;
+  switch (s.format.basetype) {
+    case OIIO::TypeDesc::UINT8: spec.type = SampleType::kUInt8; break;
+    case OIIO::TypeDesc::UINT16: spec.type = SampleType::kUInt16; break;
+    case OIIO::TypeDesc::INT16: spec.type = SampleType::kInt16; break;
+    case OIIO::TypeDesc::FLOAT: spec.type = SampleType::kFloat32; break;
+    case OIIO::TypeDesc::DOUBLE:
+      spec.type = SampleType::kFloat64;
+      if (impl.warn) {
+        impl.warn(Quote(path) + ": float64 samples are read as float32 (about 7 significant digits)");
+      }
+      break;
+    default:
+      throw InputError(Quote(path) + ": sample type " + std::string(s.format.c_str()) +
+                       " is not supported (supported: uint8, uint16, int16, float32, float64)");
+  }
+  spec.tiled = s.tile_width > 0 && s.tile_height > 0 && s.tile_depth <= 1;
+  spec.tile_width = s.tile_width;
+  spec.tile_height = s.tile_height;
+
+  bool georeferenced = false;
+  if (spec.format == "tiff") {
+    const detail::GeoTiffInfo geo = detail::ReadGeoTiff(path, spec.width, spec.height);
+    spec.nodata = geo.nodata;
+    spec.scale = geo.scale;
+    spec.offset = geo.offset;
+    if (geo.georeferenced) {
+      spec.geo = geo.geo;
+      georeferenced = true;
+    }
+  }
+  if (options.extent) {
+    if (georeferenced && impl.warn) {
+      impl.warn("--extent overrides the georeferencing of " + Quote(path) + " (" + spec.geo.crs + ")");
+    }
+    const Extent& e = *options.extent;
+    spec.geo = GeoReference{};
+    spec.geo.west = e.west;
+    spec.geo.north = e.north;
+    spec.geo.lon_step = (e.east - e.west) / spec.width;
+    spec.geo.lat_step = (e.north - e.south) / spec.height;
+    spec.geo.crs = "--extent";
+  } else if (!georeferenced) {
+    throw InputError(Quote(path) +
+                     " has no georeferencing: add --extent W,S,E,N (degrees), or --global "
+                     "if it covers the whole planet");
+  }
+  if (options.srgb && *options.srgb && spec.type != SampleType::kUInt8) {
+    throw InputError(Quote(path) + ": only uint8 samples can be sRGB imagery, this file has " +
+                     SampleTypeName(spec.type));
+  }
+  spec.srgb = options.srgb ? *options.srgb
+                           : spec.type == SampleType::kUInt8 && spec.channels >= 3;
+
+  // Blocks: 256 pixels a side, or the file's tile size where that is larger
+  // and square, so that one block is whole tiles.
+  source->block_size_ = 256;
+  if (spec.tiled && spec.tile_width == spec.tile_height && spec.tile_width > 256) {
+    source->block_size_ = spec.tile_width;
+  }
+  return source;
+}
+
+RasterCacheStats RasterSource::cache_stats() const {
+  std::lock_guard lock(impl_->cache_mutex);
+  return impl_->stats;
+}
+
+std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
+  Impl& impl = *impl_;
+  const int b = block_size_;
+  const int columns = (spec_.width + b - 1) / b;
+  const int bx = x / b, by = y / b;
+  const long long key = static_cast<long long>(by) * columns + bx;
+  if (auto hit = impl.Find(key)) return hit;
+
+  std::lock_guard io(impl.io_mutex);
+  if (auto hit = impl.Find(key)) return hit;  // another thread loaded it
+
+  // What to read: tiled files read the block's own tiles where the block is
+  // whole tiles; other files read the whole band of rows (every block in it)
+  // at once, since decoding a strip or JPEG costs the full width anyway.
+  const bool by_tiles = spec_.tiled && b % spec_.tile_width == 0 && b % spec_.tile_height == 0;
+  const int y0 = by * b, y1 = std::min(spec_.height, y0 + b);
+  const int x0 = by_tiles ? bx * b : 0;
+  const int x1 = by_tiles ? std::min(spec_.width, x0 + b) : spec_.width;
+  const int w = x1 - x0, h = y1 - y0, nc = spec_.channels;
+  const std::size_t count = static_cast<std::size_t>(w) * h * nc;
+  std::vector<unsigned char> raw(count * impl.file_type.size());
+  bool ok = by_tiles ? impl.input->read_tiles(0, 0, x0, x1, y0, y1, 0, 1, 0, nc, impl.file_type,
+                                              raw.data())
+                     : impl.input->read_scanlines(0, 0, y0, y1, 0, 0, nc, impl.file_type,
+                                                  raw.data());
+  if (!ok) {
+    std::string why = impl.input->geterror();
+    if (why.empty()) why = "read failed";
+    throw InputError(Quote(spec_.path) + ": cannot read pixels of rows " + std::to_string(y0) +
+                     ".." + std::to_string(y1 - 1) + " (" + why + "): the file is corrupt or truncated");
+  }
+
+  // Decode to float: scale/offset, nodata and non-finite values -> NaN,
+  // sRGB -> linear light, colour premultiplied by alpha.
+  std::vector<float> values(count);
+  const bool has_nodata = spec_.nodata.has_value();
+  const double nodata = has_nodata ? *spec_.nodata : 0;
+  const float nodata_f = static_cast<float>(nodata);
+  const float kNaN = std::numeric_limits<float>::quiet_NaN();
+  static const std::vector<float> srgb_lut = [] {
+    std::vector<float> lut(256);
+    for (int i = 0; i < 256; ++i) lut[i] = SrgbToLinear(i / 255.0f);
+    return lut;
+  }();
+  const bool alpha = spec_.has_alpha();
+  const int colour_channels = alpha ? nc - 1 : nc;
+  bool lost_range = false;
+  for (std::size_t p = 0; p < count; p += nc) {
+    bool is_nodata = has_nodata;
+    for (int c = 0; c < nc; ++c) {
+      double v = 0;
+      bool match = false;
+      switch (spec_.type) {
+        case SampleType::kUInt8: v = raw[p + c]; match = v == nodata; break;
+        case SampleType::kUInt16: {
+          std::uint16_t r;
+          std::memcpy(&r, raw.data() + (p + c) * 2, 2);
+          v = r;
+          match = v == nodata;
+          break;
+        }
+        case SampleType::kInt16: {
+          std::int16_t r;
+          std::memcpy(&r, raw.data() + (p + c) * 2, 2);
+          v = r;
+          match = v == nodata;
+          break;
+        }
+        case SampleType::kFloat32: {
+          float r;
+          std::memcpy(&r, raw.data() + (p + c) * 4, 4);
+          v = r;
+          match = r == nodata_f;
+          break;
+        }
+        case SampleType::kFloat64: {
+          double r;
+          std::memcpy(&r, raw.data() + (p + c) * 8, 8);
+          v = r;
+          match = r == nodata;
+          if (std::isfinite(r) && std::fabs(r) > std::numeric_limits<float>::max()) {
+            lost_range = true;
+          }
+          break;
+        }
+      }
+      is_nodata = is_nodata && match;  // nodata when every channel matches
+      if (spec_.srgb) {
+        const int i = static_cast<int>(v);
+        values[p + c] = (alpha && c == nc - 1) ? i / 255.0f : srgb_lut[i];
+      } else {
+        values[p + c] = static_cast<float>(v * spec_.scale + spec_.offset);
+      }
+    }
+    bool finite = true;
+    for (int c = 0; c < nc; ++c) finite = finite && std::isfinite(values[p + c]);
+    if (is_nodata || !finite) {
+      for (int c = 0; c < nc; ++c) values[p + c] = kNaN;
+    } else if (alpha) {
+      const float a = values[p + nc - 1];
+      for (int c = 0; c < colour_channels; ++c) values[p + c] *= a;
+    }
+  }
+  if (lost_range && impl.warn && !impl.warned_range.exchange(true)) {
+    impl.warn(Quote(spec_.path) + ": float64 values beyond the float32 range became no data");
+  }
+
+  // Cut the decoded region into blocks and insert them all.
+  std::shared_ptr<const RasterBlock> wanted;
+  for (int cx0 = x0; cx0 < x1; cx0 += b) {
+    auto block = std::make_shared<RasterBlock>();
+    block->x0 = cx0;
+    block->y0 = y0;
+    block->width = std::min(b, x1 - cx0);
+    block->height = h;
+    block->channels = nc;
+    block->values.resize(static_cast<std::size_t>(block->width) * h * nc);
+    for (int row = 0; row < h; ++row) {
+      std::memcpy(block->values.data() + static_cast<std::size_t>(row) * block->width * nc,
+                  values.data() + (static_cast<std::size_t>(row) * w + (cx0 - x0)) * nc,
+                  static_cast<std::size_t>(block->width) * nc * sizeof(float));
+    }
+    const long long k = static_cast<long long>(by) * columns + cx0 / b;
+    if (k == key) wanted = block;
+    impl.Insert(k, std::move(block));
+  }
+  return wanted;
+}
+
+}  // namespace planet

@@ -1,0 +1,278 @@
+#include "planet/raster.h"
+
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "test_geotiff.h"
+
+namespace planet {
+namespace {
+
+namespace fs = std::filesystem;
+using testing::TestTiff;
+using testing::WriteTestTiff;
+
+class RasterTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("planet_raster_test_" + std::to_string(getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
+
+  // An 8 x 4 float raster, value = 10 * row + column.
+  TestTiff Small() const {
+    TestTiff t;
+    for (int y = 0; y < t.height; ++y) {
+      for (int x = 0; x < t.width; ++x) t.values.push_back(10 * y + x);
+    }
+    return t;
+  }
+  std::string OpenError(const std::string& path, const RasterOpenOptions& o = {}) {
+    try {
+      RasterSource::Open(path, o);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "no error";
+  }
+  fs::path dir_;
+};
+
+TEST_F(RasterTest, ReadsTheShippedEtopo5) {
+  auto r = RasterSource::Open(PLANET_DATA_DIR "/etopo5.tif");
+  const RasterSpec& s = r->spec();
+  EXPECT_EQ(s.width, 4320);
+  EXPECT_EQ(s.height, 2161);
+  EXPECT_EQ(s.channels, 1);
+  EXPECT_EQ(s.type, SampleType::kInt16);
+  EXPECT_EQ(s.geo.crs, "EPSG:4326");
+  EXPECT_NEAR(s.geo.west, -180 - 1.0 / 24, 1e-9);
+  EXPECT_NEAR(s.geo.north, 90 + 1.0 / 24, 1e-9);
+  EXPECT_NEAR(s.geo.lon_step, 1.0 / 12, 1e-12);
+  EXPECT_EQ(s.geo.PeriodColumns(s.width), 4320);
+  EXPECT_FALSE(s.nodata.has_value());
+  EXPECT_FALSE(s.srgb);
+  EXPECT_NEAR(s.geo.crs_semi_major, 6378137, 1e-6);
+  // The north pole row is ice (about 1400 m in ETOPO5), Everest's cell about 8000 m... the
+  // highest value in the file is 7833 m.
+  auto block = r->Block(0, 0);
+  EXPECT_EQ(block->Pixel(0, 0)[0], block->Pixel(100, 0)[0]);  // one value all along the pole row
+}
+
+TEST_F(RasterTest, ReadsEgm96NodataTag) {
+  auto r = RasterSource::Open(PLANET_DATA_DIR "/egm96_15.tif");
+  ASSERT_TRUE(r->spec().nodata.has_value());
+  EXPECT_NEAR(*r->spec().nodata, -88.8888, 1e-9);
+  EXPECT_EQ(r->spec().type, SampleType::kFloat32);
+  EXPECT_EQ(r->spec().geo.PeriodColumns(1440), 1440);
+}
+
+TEST_F(RasterTest, GlobalImageWithoutGeoreferencingNeedsAnExtent) {
+  const std::string jpg = PLANET_DATA_DIR "/marble_bluemarble.jpg";
+  EXPECT_EQ(OpenError(jpg), "'" + jpg +
+                                "' has no georeferencing: add --extent W,S,E,N (degrees), or "
+                                "--global if it covers the whole planet");
+  RasterOpenOptions o;
+  o.extent = Extent{};
+  auto r = RasterSource::Open(jpg, o);
+  EXPECT_EQ(r->spec().channels, 3);
+  EXPECT_TRUE(r->spec().srgb);
+  EXPECT_EQ(r->spec().geo.crs, "--extent");
+  EXPECT_DOUBLE_EQ(r->spec().geo.lon_step, 360.0 / 2700);
+  // Decoded to linear light in [0, 1].
+  auto b = r->Block(1350, 675);
+  const float* p = b->Pixel(1350, 675);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_GE(p[c], 0);
+    EXPECT_LE(p[c], 1);
+  }
+}
+
+TEST_F(RasterTest, PixelIsPointMovesToTheCornerConvention) {
+  TestTiff t = Small();
+  t.pixel_is_point = true;
+  t.west = -180;  // centre of column 0
+  t.north = 90;
+  WriteTestTiff(Path("p.tif"), t);
+  auto r = RasterSource::Open(Path("p.tif"));
+  EXPECT_TRUE(r->spec().geo.pixel_is_point);
+  EXPECT_DOUBLE_EQ(r->spec().geo.west, -202.5);
+  EXPECT_DOUBLE_EQ(r->spec().geo.north, 112.5);
+}
+
+TEST_F(RasterTest, ReadsModelTransformationAndScaleOffset) {
+  TestTiff t = Small();
+  t.transformation = std::vector<double>{45, 0, 0, -180, 0, -45, 0, 90, 0, 0, 0, 0, 0, 0, 0, 1};
+  t.gdal_metadata =
+      "<GDALMetadata>\n  <Item name=\"OFFSET\" sample=\"0\" role=\"offset\">100</Item>\n"
+      "  <Item name=\"SCALE\" sample=\"0\" role=\"scale\">0.5</Item>\n</GDALMetadata>";
+  WriteTestTiff(Path("m.tif"), t);
+  auto r = RasterSource::Open(Path("m.tif"));
+  EXPECT_DOUBLE_EQ(r->spec().geo.lon_step, 45);
+  EXPECT_DOUBLE_EQ(r->spec().geo.lat_step, 45);
+  EXPECT_DOUBLE_EQ(r->spec().scale, 0.5);
+  EXPECT_DOUBLE_EQ(r->spec().offset, 100);
+  EXPECT_FLOAT_EQ(r->Block(3, 2)->Pixel(3, 2)[0], 100 + 0.5 * 23);
+}
+
+TEST_F(RasterTest, NodataPixelsBecomeNaN) {
+  for (const char* type : {"float32", "int16", "uint8", "uint16", "float64"}) {
+    TestTiff t = Small();
+    const std::string ty = type;
+    t.bits = ty == "float64" ? 64 : ty == "float32" ? 32 : ty == "uint8" ? 8 : 16;
+    t.sample_format = ty.rfind("float", 0) == 0 ? SAMPLEFORMAT_IEEEFP
+                      : ty == "int16"          ? SAMPLEFORMAT_INT
+                                               : SAMPLEFORMAT_UINT;
+    t.nodata = "12";
+    WriteTestTiff(Path(ty + ".tif"), t);
+    auto r = RasterSource::Open(Path(ty + ".tif"));
+    EXPECT_STREQ(SampleTypeName(r->spec().type), type);
+    auto b = r->Block(0, 0);
+    EXPECT_TRUE(std::isnan(b->Pixel(2, 1)[0])) << type;
+    EXPECT_EQ(b->Pixel(3, 1)[0], 13) << type;
+  }
+}
+
+TEST_F(RasterTest, FloatNodataComparesExactly) {
+  TestTiff t = Small();
+  t.values[5] = -88.8888;
+  t.values[6] = -88.88;  // within 0.01 of nodata: real data
+  t.nodata = "-88.8888";
+  WriteTestTiff(Path("n.tif"), t);
+  auto r = RasterSource::Open(Path("n.tif"));
+  auto b = r->Block(0, 0);
+  EXPECT_TRUE(std::isnan(b->Pixel(5, 0)[0]));
+  EXPECT_FLOAT_EQ(b->Pixel(6, 0)[0], -88.88f);
+}
+
+TEST_F(RasterTest, TiledAndStripedFilesReadTheSame) {
+  TestTiff t;
+  t.width = 600;
+  t.height = 300;
+  t.lon_step = t.lat_step = 0.6;
+  for (int y = 0; y < t.height; ++y) {
+    for (int x = 0; x < t.width; ++x) t.values.push_back(std::sin(x * 0.01) * 1000 + y);
+  }
+  WriteTestTiff(Path("striped.tif"), t);
+  t.tile = 64;
+  WriteTestTiff(Path("tiled.tif"), t);
+  auto a = RasterSource::Open(Path("striped.tif"));
+  auto b = RasterSource::Open(Path("tiled.tif"));
+  EXPECT_FALSE(a->spec().tiled);
+  EXPECT_TRUE(b->spec().tiled);
+  for (int y = 0; y < 300; y += 7) {
+    for (int x = 0; x < 600; x += 13) {
+      EXPECT_EQ(a->Block(x, y)->Pixel(x, y)[0], b->Block(x, y)->Pixel(x, y)[0]);
+    }
+  }
+  // A striped file is decoded once per band of rows, not once per block.
+  EXPECT_EQ(a->cache_stats().block_reads, 3u * 2u);  // 3 blocks wide, 2 bands
+}
+
+TEST_F(RasterTest, CacheStaysWithinItsBudget) {
+  TestTiff t;
+  t.width = 1024;
+  t.height = 512;
+  t.lon_step = t.lat_step = 360.0 / 1024;
+  t.tile = 256;
+  t.values.assign(static_cast<std::size_t>(t.width) * t.height, 1.0);
+  WriteTestTiff(Path("big.tif"), t);
+  RasterOpenOptions o;
+  o.cache_bytes = 3 * 256 * 256 * 4;  // three blocks
+  auto r = RasterSource::Open(Path("big.tif"), o);
+  for (int y = 0; y < 512; y += 256) {
+    for (int x = 0; x < 1024; x += 256) r->Block(x, y);
+  }
+  EXPECT_EQ(r->cache_stats().block_reads, 8u);
+  EXPECT_LE(r->cache_stats().peak_bytes, o.cache_bytes);
+}
+
+TEST_F(RasterTest, RefusesBadInputWithOneClearMessage) {
+  const std::string missing = Path("missing.tif");
+  EXPECT_EQ(OpenError(missing), "cannot open '" + missing + "': No such file or directory");
+  EXPECT_EQ(OpenError(dir_.string()), "cannot open '" + dir_.string() + "': it is a directory");
+  std::ofstream(Path("empty.tif")).close();
+  EXPECT_EQ(OpenError(Path("empty.tif")), "'" + Path("empty.tif") + "': empty file, not an image");
+  std::ofstream(Path("text.tif")) << "this is not an image\n";
+  EXPECT_EQ(OpenError(Path("text.tif")).rfind("'" + Path("text.tif") + "': not an image that can be read (", 0), 0u)
+      << OpenError(Path("text.tif"));
+
+  TestTiff projected = Small();
+  projected.model = ModelTypeProjected;
+  projected.projected_code = 32632;
+  WriteTestTiff(Path("utm.tif"), projected);
+  EXPECT_EQ(OpenError(Path("utm.tif")),
+            "'" + Path("utm.tif") +
+                "': projected CRS EPSG:32632 is not supported: libplanet reads latitude/longitude "
+                "(geographic) rasters; reproject it to EPSG:4326 first (e.g. gdalwarp -t_srs EPSG:4326)");
+
+  TestTiff rotated = Small();
+  rotated.transformation = std::vector<double>{45, 1, 0, -180, 0.5, -45, 0, 90, 0, 0, 0, 0, 0, 0, 0, 1};
+  WriteTestTiff(Path("rot.tif"), rotated);
+  EXPECT_EQ(OpenError(Path("rot.tif")),
+            "'" + Path("rot.tif") +
+                "': rotated or sheared ModelTransformation (terms 1.000000, 0.500000) is not "
+                "supported: libplanet reads north-up latitude/longitude grids");
+
+  TestTiff plain = Small();
+  plain.georeferenced = false;
+  WriteTestTiff(Path("plain.tif"), plain);
+  EXPECT_EQ(OpenError(Path("plain.tif")),
+            "'" + Path("plain.tif") +
+                "' has no georeferencing: add --extent W,S,E,N (degrees), or --global if it "
+                "covers the whole planet");
+
+  TestTiff int32 = Small();
+  int32.sample_format = SAMPLEFORMAT_INT;
+  WriteTestTiff(Path("int32.tif"), int32);
+  EXPECT_EQ(OpenError(Path("int32.tif")),
+            "'" + Path("int32.tif") +
+                "': sample type int is not supported (supported: uint8, uint16, int16, float32, "
+                "float64)");
+
+  // Truncated: the first half of a real GeoTIFF (its directory is at the
+  // start, so its tiles are cut off), and the first 100 bytes (no directory).
+  {
+    std::ifstream in(PLANET_DATA_DIR "/etopo5.tif", std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ofstream(Path("half.tif"), std::ios::binary).write(bytes.data(), 3858355);
+    std::ofstream(Path("head.tif"), std::ios::binary).write(bytes.data(), 100);
+  }
+  EXPECT_EQ(OpenError(Path("half.tif")),
+            "'" + Path("half.tif") +
+                "': truncated file: tile 69 ends at byte 3868764 but the file has 3858355 bytes");
+  EXPECT_EQ(OpenError(Path("head.tif")),
+            "'" + Path("head.tif") +
+                "': corrupt or truncated TIFF file: its directory cannot be read");
+}
+
+TEST(Extent, ParsesAndValidates) {
+  const Extent e = Extent::Parse("-10,20.5,30,40");
+  EXPECT_EQ(e.west, -10);
+  EXPECT_EQ(e.south, 20.5);
+  auto error = [](const std::string& s) -> std::string {
+    try {
+      Extent::Parse(s);
+    } catch (const std::invalid_argument& err) {
+      return err.what();
+    }
+    return "no error";
+  };
+  EXPECT_EQ(error("1,2,3"), "extent '1,2,3' is not four numbers W,S,E,N");
+  EXPECT_EQ(error("1,2,x,4"), "extent '1,2,x,4': 'x' is not a finite number");
+  EXPECT_EQ(error("0,50,10,40"), "extent '0,50,10,40': latitudes must satisfy -90 <= south < north <= 90");
+  EXPECT_EQ(error("10,0,0,10"), "extent '10,0,0,10': longitudes must satisfy west < east <= west + 360");
+  EXPECT_EQ(error("-180,-90,181,90"), "extent '-180,-90,181,90': longitudes must satisfy west < east <= west + 360");
+}
+
+}  // namespace
+}  // namespace planet
