@@ -9,3 +9,6 @@ endfunction()
 
 planet_test(mapping_test mapping_test.cc)
 planet_test(distortion_test distortion_test.cc)
+planet_test(body_test body_test.cc)
+target_link_libraries(body_test PRIVATE PkgConfig::GeographicLib)
+planet_test(tile_test tile_test.cc)

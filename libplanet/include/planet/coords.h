@@ -10,6 +10,7 @@
 //     any finite longitude is accepted and wrapped. Geodetic latitude is the
 //     angle between the body's ellipsoid normal and the equatorial plane.
 //     Heights, where they occur, are metres along that normal.
+//     WrapLongitude (below) does the wrapping; Body (body.h) holds the radii.
 //
 //  2. ECEF (X, Y, Z), metres. Body-fixed, right-handed, origin at the centre:
 //     +X points to (lat 0, lon 0), +Y to (lat 0, lon 90 E), +Z to the north
@@ -20,6 +21,9 @@
 //     direction, not the ellipsoid normal, exactly as PROJ's `qsc` does, so
 //     that the cube is centred on the body and each face covers one sixth of
 //     the directions. For a sphere the two coincide.
+//     Body::GeodeticToDirection / DirectionToGeodetic take steps 1 <-> 3 in
+//     one go (tan(geocentric lat) = (b/a)^2 tan(geodetic lat), lon unchanged);
+//     LatLonToFaceUV / FaceUVToLatLon (tile.h) chain steps 1 <-> 5.
 //
 //  4. (face, u, v): the standard cube map (gnomonic projection of d onto the
 //     face's plane), u, v in [-1, 1]. Faces follow the survey's order:
@@ -59,7 +63,8 @@
 //  7. Tile (face, level, x, y): level L >= 0 splits a face into 2^L x 2^L
 //     tiles; x = floor(s 2^L), y = floor(t 2^L), both in [0, 2^L), with y = 0
 //     the top row. Points with s = 1 (t = 1) go to the last column (row).
-//     See tile.h for keys, ids, neighbours and bounds.
+//     See tile.h for keys, ids, neighbours and bounds: TileKey, LocateTile
+//     (steps 1 -> 7) and TileCorners / TileCenter (7 -> 1).
 //
 //  8. Pixel (px, py) within a tile of N x N interior pixels and a border of B
 //     pixels: the stored image is (N + 2B) x (N + 2B). Continuous pixel
@@ -67,7 +72,8 @@
 //     covers [i, i + 1) x [j, j + 1) and its centre is (i + 0.5, j + 0.5).
 //     px = (s 2^L - x) N + B, py = (t 2^L - y) N + B. Interior pixels are
 //     those with B <= px, py < N + B; border pixels repeat the neighbouring
-//     tiles' samples (across cube edges too).
+//     tiles' samples (across cube edges too). LocatePixel (tile.h) takes a
+//     place through the whole chain to a tile and this pixel position.
 #pragma once
 
 #include <array>
@@ -81,6 +87,22 @@ using Face = int;
 
 /// Number of cube faces.
 inline constexpr int kFaceCount = 6;
+
+/// A geodetic position (step 1), degrees: lat in [-90, 90], lon in
+/// [-180, 180) where a function returns one.
+struct LatLon {
+  double lat = 0;
+  double lon = 0;
+};
+
+/// `lon` (degrees, any finite value) wrapped to [-180, 180), exactly (the
+/// remainder is computed without rounding error).
+inline double WrapLongitude(double lon) {
+  if (lon >= -180.0 && lon < 180.0) return lon;
+  double r = std::remainder(lon, 360.0);  // exact, in [-180, 180]
+  if (r >= 180.0) r -= 360.0;
+  return r;
+}
 
 /// A 3-vector in the ECEF axes (a direction, or a position in metres).
 struct Vec3 {
