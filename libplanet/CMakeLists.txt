@@ -4,6 +4,10 @@ add_library(planet
   src/distortion.cc
   src/raster.cc
   src/geotiff.cc
+  src/body.cc
+  src/tile.cc
+  src/tile_cover.cc
+  src/resample.cc
 )
 add_library(planet::planet ALIAS planet)
 set_target_properties(planet PROPERTIES EXPORT_NAME planet OUTPUT_NAME planet)

@@ -39,3 +39,6 @@ set_tests_properties(package.build PROPERTIES FIXTURES_REQUIRED planet_consumer_
   FIXTURES_SETUP planet_consumer_built)
 set_tests_properties(package.run PROPERTIES FIXTURES_REQUIRED planet_consumer_built
   PASS_REGULAR_EXPRESSION "^algebraic\\(0.87\\) ")
+planet_test(body_test body_test.cc)
+target_link_libraries(body_test PRIVATE PkgConfig::GeographicLib)
+planet_test(tile_test tile_test.cc)
