@@ -8,6 +8,7 @@ add_library(planet
   src/tile.cc
   src/tile_cover.cc
   src/resample.cc
+  src/image_io.cc
 )
 add_library(planet::planet ALIAS planet)
 set_target_properties(planet PROPERTIES EXPORT_NAME planet OUTPUT_NAME planet)

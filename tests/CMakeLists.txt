@@ -12,6 +12,8 @@ planet_test(mapping_test mapping_test.cc)
 planet_test(distortion_test distortion_test.cc)
 planet_test(raster_test raster_test.cc)
 target_link_libraries(raster_test PRIVATE planet_geotiff)
+planet_test(resample_test resample_test.cc)
+target_link_libraries(resample_test PRIVATE planet_geotiff)
 
 # End-to-end tests of the command line tool.
 function(planet_cli_test name)

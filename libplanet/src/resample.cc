@@ -31,6 +31,19 @@ class PixelReader {
 
   int period() const { return period_; }
 
+  // The block holding in-range pixel (i, j) (0 <= i < width, 0 <= j < height).
+  const RasterBlock* BlockAt(int i, int j) {
+    const long long key = static_cast<long long>(j / block_) * columns_ + i / block_;
+    for (const Slot& s : slots_) {
+      if (s.key == key) return s.block.get();
+    }
+    Slot& s = slots_[next_];
+    next_ = (next_ + 1) % kSlots;
+    s.block = source_.Block(i, j);
+    s.key = key;
+    return s.block.get();
+  }
+
   // Channels of pixel (i, j), or nullptr where there is no valid pixel.
   const float* Get(int i, int j) {
     const int h = spec_.height;
@@ -49,22 +62,7 @@ class PixelReader {
     } else if (i < 0 || i >= spec_.width) {
       return nullptr;
     }
-    const long long key = static_cast<long long>(j / block_) * columns_ + i / block_;
-    const RasterBlock* block = nullptr;
-    for (const Slot& s : slots_) {
-      if (s.key == key) {
-        block = s.block.get();
-        break;
-      }
-    }
-    if (!block) {
-      Slot& s = slots_[next_];
-      next_ = (next_ + 1) % kSlots;
-      s.block = source_.Block(i, j);
-      s.key = key;
-      block = s.block.get();
-    }
-    const float* p = block->Pixel(i, j);
+    const float* p = BlockAt(i, j)->Pixel(i, j);
     return std::isnan(p[0]) ? nullptr : p;
   }
 
@@ -127,6 +125,25 @@ class Sampler {
     const int ix = static_cast<int>(std::floor(fx)), iy = static_cast<int>(std::floor(fy));
     const double wx = fx - ix, wy = fy - iy;
     if (filter_ == ResampleFilter::kBicubic && Bicubic(ix, iy, wx, wy, out)) return true;
+    // Fast path: all four taps inside the raster and one block, all valid.
+    if (ix >= 0 && iy >= 0 && ix + 1 < spec_.width && iy + 1 < spec_.height) {
+      const RasterBlock* b = reader_.BlockAt(ix, iy);
+      if (ix + 1 < b->x0 + b->width && iy + 1 < b->y0 + b->height) {
+        const float* p00 = b->Pixel(ix, iy);
+        const float* p10 = p00 + nc_;
+        const float* p01 = p00 + static_cast<std::size_t>(b->width) * nc_;
+        const float* p11 = p01 + nc_;
+        if (!std::isnan(p00[0]) && !std::isnan(p10[0]) && !std::isnan(p01[0]) &&
+            !std::isnan(p11[0])) {
+          for (int c = 0; c < nc_; ++c) {
+            const double top = p00[c] + wx * (p10[c] - p00[c]);
+            const double bottom = p01[c] + wx * (p11[c] - p01[c]);
+            out[c] = static_cast<float>(top + wy * (bottom - top));
+          }
+          return true;
+        }
+      }
+    }
     double acc[4] = {0, 0, 0, 0}, wsum = 0;
     const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
     for (int k = 0; k < 4; ++k) {
@@ -170,6 +187,68 @@ class Sampler {
 
 constexpr int kChunkRows = 8;
 
+// Longest run of pixels interpolated between two exact points.
+constexpr int kSpan = 32;
+
+// Fills xs[0..n), ys[0..n) with the raster pixel coordinates of the image
+// points (s0 + i ds, t), i in [0, n): exactly at both ends of runs of kSpan
+// points, linearly in between where the exact values at the run's quarter,
+// middle and three-quarter points are all within max_error of the
+// interpolated ones (checking only the middle would miss an inflection in
+// the middle of the run); otherwise the run is halved. In a global raster x
+// continues across the antimeridian (it may leave [0, period)); PixelReader
+// wraps it back.
+void PixelCoordinateRow(const Sampler& sampler, Face face, double s0, double ds, double t, int n,
+                        double period, double max_error, double* xs, double* ys) {
+  std::vector<char> known(static_cast<std::size_t>(n), 0);
+  auto exact = [&](int i) {
+    if (!known[i]) sampler.ImageToPixel(face, s0 + i * ds, t, &xs[i], &ys[i]);
+    known[i] = 1;
+  };
+  auto unwrap = [&](double from, double x) {
+    if (period > 0) {
+      const double d = x - from;
+      if (d > period / 2) return x - period;
+      if (d < -period / 2) return x + period;
+    }
+    return x;
+  };
+  // Fills the run (a, b), whose end points are exact.
+  auto refine = [&](auto&& self, int a, int b) -> void {
+    if (b - a < 2) return;
+    const double xb = unwrap(xs[a], xs[b]);
+    bool linear = b - a >= 4;
+    if (linear) {
+      for (int q = 1; q <= 3 && linear; ++q) {
+        const int m = a + q * (b - a) / 4;
+        exact(m);
+        const double f = double(m - a) / (b - a);
+        linear = std::fabs(xs[a] + f * (xb - xs[a]) - unwrap(xs[a], xs[m])) <= max_error &&
+                 std::fabs(ys[a] + f * (ys[b] - ys[a]) - ys[m]) <= max_error;
+      }
+    }
+    if (linear) {
+      for (int i = a + 1; i < b; ++i) {
+        if (known[i]) continue;
+        const double g = double(i - a) / (b - a);
+        xs[i] = xs[a] + g * (xb - xs[a]);
+        ys[i] = ys[a] + g * (ys[b] - ys[a]);
+      }
+      return;
+    }
+    const int m = (a + b) / 2;
+    exact(m);
+    self(self, a, m);
+    self(self, m, b);
+  };
+  exact(0);
+  for (int a = 0; a < n - 1; a += kSpan) {
+    const int b = std::min(n - 1, a + kSpan);
+    exact(b);
+    refine(refine, a, b);
+  }
+}
+
 }  // namespace
 
 const char* ResampleFilterName(ResampleFilter filter) {
@@ -209,36 +288,55 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
       Sampler sampler(source, body, mapping, options.filter);
       const double half_period = sampler.period() / 2.0;
       const int w = grid.width;
-      std::vector<double> xs(static_cast<std::size_t>(kChunkRows + 1) * (w + 1));
+      // Pixel coordinates of pixel centres on a lattice one wider than the
+      // chunk on every side (columns -1..w, rows j0-1..j1), for the
+      // differences that give each pixel's footprint.
+      const int lw = w + 2;
+      std::vector<double> xs(static_cast<std::size_t>(kChunkRows + 2) * lw);
       std::vector<double> ys(xs.size());
       float value[4], sub[4];
+      // Which face region a lattice point lies in: the grid's face (0), past
+      // one of its edges (1..4), or past a corner (-1, where only three faces
+      // meet and UnfoldAdjusted clamps).
+      auto region = [&](int i, int j) {
+        const double s = grid.s0 + (i + 0.5) * grid.step, t = grid.t0 + (j + 0.5) * grid.step;
+        const int rs = s < 0 ? 1 : s > 1 ? 2 : 0, rt = t < 0 ? 3 : t > 1 ? 4 : 0;
+        return rs && rt ? -1 : rs + rt;
+      };
       for (int chunk; (chunk = next_chunk.fetch_add(1)) < chunks;) {
         const int j0 = chunk * kChunkRows, j1 = std::min(grid.height, j0 + kChunkRows);
-        // Pixel coordinates of the centres of rows j0..j1 and columns 0..w
-        // (one past the end, for the forward differences below).
-        for (int j = j0; j <= j1; ++j) {
-          const double t = grid.t0 + (j + 0.5) * grid.step;
-          for (int i = 0; i <= w; ++i) {
-            const std::size_t k = static_cast<std::size_t>(j - j0) * (w + 1) + i;
-            sampler.ImageToPixel(grid.face, grid.s0 + (i + 0.5) * grid.step, t, &xs[k], &ys[k]);
-          }
+        for (int j = j0 - 1; j <= j1; ++j) {
+          const std::size_t k = static_cast<std::size_t>(j - j0 + 1) * lw;
+          PixelCoordinateRow(sampler, grid.face, grid.s0 - 0.5 * grid.step, grid.step,
+                             grid.t0 + (j + 0.5) * grid.step, lw, 2 * half_period,
+                             options.max_coordinate_error, &xs[k], &ys[k]);
         }
         for (int j = j0; j < j1; ++j) {
           float* row = out + static_cast<std::size_t>(j) * w * nc;
           for (int i = 0; i < w; ++i) {
-            const std::size_t k = static_cast<std::size_t>(j - j0) * (w + 1) + i;
-            // The pixel's extent in input pixels along its two axes.
-            double ax = xs[k + 1] - xs[k], bx = xs[k + w + 1] - xs[k];
+            const std::size_t k = static_cast<std::size_t>(j - j0 + 1) * lw + (i + 1);
+            // The pixel's extent in input pixels along its two axes, from
+            // the difference to the next pixel centre, or to the previous one
+            // where the next lies on another face (so that a border pixel
+            // and the neighbouring face's own pixel get the same footprint).
+            const int here = region(i, j);
+            const bool fwd_a = region(i + 1, j) == here && here >= 0;
+            const bool fwd_b = region(i, j + 1) == here && here >= 0;
+            const std::size_t ka = fwd_a ? k + 1 : k - 1, kb = fwd_b ? k + lw : k - lw;
+            const double sa = fwd_a ? 1 : -1, sb = fwd_b ? 1 : -1;
+            double ax = sa * (xs[ka] - xs[k]), bx = sb * (xs[kb] - xs[k]);
             if (half_period > 0) {
               if (ax > half_period) ax -= 2 * half_period;
               if (ax < -half_period) ax += 2 * half_period;
               if (bx > half_period) bx -= 2 * half_period;
               if (bx < -half_period) bx += 2 * half_period;
             }
-            const double ea = std::hypot(ax, ys[k + 1] - ys[k]);
-            const double eb = std::hypot(bx, ys[k + w + 1] - ys[k]);
-            const int na = std::clamp(static_cast<int>(std::lround(ea)), 1, cap);
-            const int nb = std::clamp(static_cast<int>(std::lround(eb)), 1, cap);
+            const double ay0 = sa * (ys[ka] - ys[k]), by0 = sb * (ys[kb] - ys[k]);
+            const double ea2 = ax * ax + ay0 * ay0, eb2 = bx * bx + by0 * by0;
+            // Samples per axis: the extent rounded to the nearest integer.
+            int na = 1, nb = 1;
+            if (ea2 >= 2.25) na = std::min(cap, static_cast<int>(std::sqrt(ea2) + 0.5));
+            if (eb2 >= 2.25) nb = std::min(cap, static_cast<int>(std::sqrt(eb2) + 0.5));
             float* px = row + static_cast<std::size_t>(i) * nc;
             bool valid = false;
             if (na == 1 && nb == 1) {
@@ -247,12 +345,12 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
               // Box filter over the footprint: the mean of na x nb samples.
               double acc[4] = {0, 0, 0, 0};
               int count = 0;
+              const double ay = ay0, by = by0;
               for (int b = 0; b < nb; ++b) {
-                const double t = grid.t0 + (j + (b + 0.5) / nb) * grid.step;
+                const double fb = (b + 0.5) / nb - 0.5;
                 for (int a = 0; a < na; ++a) {
-                  const double s = grid.s0 + (i + (a + 0.5) / na) * grid.step;
-                  double x, y;
-                  sampler.ImageToPixel(grid.face, s, t, &x, &y);
+                  const double fa = (a + 0.5) / na - 0.5;
+                  const double x = xs[k] + fa * ax + fb * bx, y = ys[k] + fa * ay + fb * by;
                   if (!sampler.Sample(x, y, sub)) continue;
                   for (int c = 0; c < nc; ++c) acc[c] += sub[c];
                   ++count;

@@ -26,6 +26,58 @@ Mapping MappingFromOptions(const std::string& method, const std::optional<double
   }
 }
 
+void AddBodyOption(CLI::App& cmd, std::string& body) {
+  cmd.add_option("--body", body,
+                 "Planet body: wgs84, sphere, moon, mars, sphere:R or a,b (metres)")
+      ->capture_default_str();
+}
+
+Body BodyFromOption(const std::string& body) {
+  try {
+    return Body::Parse(body);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+}
+
+void AddRasterInputOptions(CLI::App& cmd, RasterInputOptions& o) {
+  cmd.add_option("--extent", o.extent,
+                 "W,S,E,N in degrees, for an image without georeferencing");
+  cmd.add_flag("--global", o.global, "The image covers the whole planet (-180,-90,180,90)");
+  cmd.add_option("--cache-mb", o.cache_mb, "Input block cache, MiB")->capture_default_str();
+  cmd.add_option("--kind", o.kind, "auto, elevation or imagery (auto: 8-bit RGB(A) is imagery)")
+      ->capture_default_str();
+}
+
+OpenedRaster OpenRasterInput(const std::string& path, const RasterInputOptions& o) {
+  RasterOpenOptions ro;
+  if (o.global && !o.extent.empty()) throw UsageError("give --extent or --global, not both");
+  if (o.global) ro.extent = Extent{};
+  if (!o.extent.empty()) {
+    try {
+      ro.extent = Extent::Parse(o.extent);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--extent: ") + e.what());
+    }
+  }
+  if (o.cache_mb < 1 || o.cache_mb > (1 << 20)) {
+    throw UsageError("--cache-mb must lie in [1, 1048576], got " + std::to_string(o.cache_mb));
+  }
+  ro.cache_bytes = static_cast<std::size_t>(o.cache_mb) << 20;
+  if (o.kind == "imagery") {
+    ro.srgb = true;
+  } else if (o.kind == "elevation") {
+    ro.srgb = false;
+  } else if (o.kind != "auto") {
+    throw UsageError("--kind must be auto, elevation or imagery, got '" + o.kind + "'");
+  }
+  ro.warn = [](const std::string& w) { std::fprintf(stderr, "planet-tile: warning: %s\n", w.c_str()); };
+  OpenedRaster r;
+  r.source = RasterSource::Open(path, ro);
+  r.imagery = r.source->spec().srgb;
+  return r;
+}
+
 std::optional<double> ParseDouble(std::string_view text) {
   double x = 0;
   const char* end = text.data() + text.size();

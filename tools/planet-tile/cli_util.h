@@ -7,7 +7,9 @@
 #include <stdexcept>
 #include <string>
 
+#include "planet/body.h"
 #include "planet/mapping.h"
+#include "planet/raster.h"
 
 namespace planet::cli {
 
@@ -23,6 +25,34 @@ using Runner = std::function<int()>;
 /// Each subcommand adds itself to `app` and sets `run` when it is chosen.
 void AddAnalyzeCommand(CLI::App& app, Runner& run);
 void AddMapCommand(CLI::App& app, Runner& run);
+void AddFacesCommand(CLI::App& app, Runner& run);
+
+/// Adds --body NAME (wgs84, sphere, moon, mars, sphere:R, a,b).
+void AddBodyOption(CLI::App& cmd, std::string& body);
+
+/// The Body that --body names; UsageError when invalid.
+Body BodyFromOption(const std::string& body);
+
+/// How an input raster is read: the options every raster-reading command takes.
+struct RasterInputOptions {
+  std::string extent;        ///< --extent W,S,E,N
+  bool global = false;       ///< --global
+  int cache_mb = 512;        ///< --cache-mb
+  std::string kind = "auto"; ///< --kind auto|elevation|imagery
+};
+
+/// Adds --extent, --global, --cache-mb and --kind.
+void AddRasterInputOptions(CLI::App& cmd, RasterInputOptions& options);
+
+/// An opened input with the kind of data it holds.
+struct OpenedRaster {
+  std::unique_ptr<RasterSource> source;
+  bool imagery = false;  ///< 8-bit colour (or --kind imagery), else elevation
+};
+
+/// Opens `path` as the options say. UsageError for inconsistent options;
+/// InputError (exit 1) for a bad file. Warnings go to stderr.
+OpenedRaster OpenRasterInput(const std::string& path, const RasterInputOptions& options);
 
 /// Adds --method NAME and --param C to `cmd`, storing into the references.
 void AddMappingOptions(CLI::App& cmd, std::string& method, std::optional<double>& param);

@@ -13,6 +13,7 @@ int main(int argc, char** argv) {
   planet::cli::Runner run;
   planet::cli::AddAnalyzeCommand(app, run);
   planet::cli::AddMapCommand(app, run);
+  planet::cli::AddFacesCommand(app, run);
 
   // A first word that is neither an option nor a subcommand is a typo of a
   // command: say so (CLI11 alone would only say that one is required).

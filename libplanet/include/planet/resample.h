@@ -5,12 +5,19 @@
 // tile borders) -> Mapping::Inverse -> standard (u, v) -> direction -> Body
 // -> geodetic (lat, lon) -> raster pixel coordinates -> a filtered value.
 //
-// Filtering. Where an output pixel covers at most about one input pixel, the
-// value is the chosen point filter at the pixel centre. Where it covers more
-// (coarse outputs, and near the poles in longitude) the value is the mean of
-// n_a x n_b point samples spread evenly over the output pixel (each through
-// the exact chain), with n along each output axis the pixel's extent in input
-// pixels rounded up (at most ResampleOptions::max_supersample): a box filter
+// Coordinates. The chain runs exactly at both ends of runs of 32 output
+// pixels along each row; in between, input coordinates are interpolated
+// linearly where the exact chain at the run's quarter points agrees within
+// ResampleOptions::max_coordinate_error (0.01 input pixel by default), and
+// the run is halved otherwise (near the poles, kinks of QSC, ...).
+//
+// Filtering. Where an output pixel covers less than 1.5 input pixels along
+// both of its axes, the value is the chosen point filter at the pixel centre.
+// Where it covers more (coarse outputs, and near the poles in longitude) the
+// value is the mean of n_a x n_b point samples spread evenly over the pixel's
+// footprint (the parallelogram spanned by the steps to the neighbouring pixel
+// centres), n along each axis being the extent in input pixels rounded to the
+// nearest integer (at most ResampleOptions::max_supersample): a box filter
 // over the footprint, so nothing aliases.
 //
 // No data. Input pixels that are nodata, non-finite, or outside the raster
@@ -65,6 +72,10 @@ struct ResampleOptions {
   ResampleFilter filter = ResampleFilter::kBilinear;
   int threads = 0;           ///< worker threads; 0 = all cores
   int max_supersample = 16;  ///< cap on samples per output pixel axis
+  /// Largest error, in input pixels, allowed where input coordinates are
+  /// interpolated along output rows instead of computed through the exact
+  /// chain (0: every pixel exact). GDAL's gdalwarp defaults to 0.125.
+  double max_coordinate_error = 0.01;
 };
 
 /// Fills `out` (grid.width * grid.height * channels floats, channel-

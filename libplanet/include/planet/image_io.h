@@ -1,0 +1,41 @@
+// libplanet: encoding resampled values into image files.
+//
+// Resampled values are float (elevation in its units; imagery in linear
+// light, NaN where there is no data). These helpers turn them into the bytes
+// and files the outputs use, and write files atomically (a temporary file in
+// the same directory, renamed into place), so that an interrupted write never
+// leaves a file that looks complete.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace planet {
+
+/// Linear-light value in [0, 1] to an 8-bit sRGB code, rounded to the nearest
+/// code in sRGB space (exact: a search among the 255 decision levels).
+std::uint8_t LinearToSrgb8(float linear);
+
+/// Imagery: `pixels` pixels of `channels` floats (grey, grey+alpha, RGB,
+/// RGBA; colour in linear light, alpha in [0, 1], NaN = no data) to RGBA8,
+/// colour sRGB-encoded (or, when `srgb` is false, scaled linearly by 255),
+/// no data transparent black.
+std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channels, bool srgb);
+
+/// Writes `width` x `height` float32 samples of `channels` channels to a TIFF
+/// (NaN kept as the no-data value), atomically. Throws std::runtime_error
+/// naming the path on failure.
+void WriteFloatTiff(const std::string& path, int width, int height, int channels,
+                    std::span<const float> values);
+
+/// Writes 8-bit pixels (`channels` 1..4) to a PNG at zlib level
+/// `compression` (0..9), atomically. Throws std::runtime_error on failure.
+void WritePng8(const std::string& path, int width, int height, int channels,
+               std::span<const std::uint8_t> pixels, int compression = 6);
+
+/// Writes `bytes` to `path` atomically. Throws std::runtime_error on failure.
+void WriteFileAtomically(const std::string& path, std::span<const std::uint8_t> bytes);
+
+}  // namespace planet
