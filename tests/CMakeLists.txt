@@ -23,6 +23,9 @@ function(planet_cli_test name)
   add_dependencies(${name} planet-tile)
 endfunction()
 planet_cli_test(cli_map_test cli_map_test.cc)
+planet_cli_test(cli_faces_test cli_faces_test.cc)
+target_link_libraries(cli_faces_test PRIVATE OpenImageIO::OpenImageIO)
+target_compile_definitions(cli_faces_test PRIVATE FMT_EXCEPTIONS=1)
 
 # find_package(libplanet) from an installed copy, as an engine would use it.
 set(PLANET_CONSUMER_DIR ${CMAKE_CURRENT_BINARY_DIR}/consumer)

@@ -357,3 +357,49 @@ TEST(LinearToSrgb8, RoundsInSrgbSpace) {
 
 }  // namespace
 }  // namespace planet
+
+namespace planet {
+namespace {
+
+// A raster whose values are its own pixel coordinates (bilinear interpolation
+// reproduces them exactly) shows the error of the interpolated coordinates
+// directly: it stays within ResampleOptions::max_coordinate_error.
+TEST_F(ResampleTest, InterpolatedCoordinatesStayWithinTheirErrorBound) {
+  std::unique_ptr<RasterSource> sources[2];
+  for (int axis = 0; axis < 2; ++axis) {
+    TestTiff t;
+    t.width = 1200;
+    t.height = 1200;
+    t.west = -60;
+    t.north = 60;
+    t.lon_step = t.lat_step = 0.1;
+    for (int j = 0; j < t.height; ++j) {
+      for (int i = 0; i < t.width; ++i) t.values.push_back((axis == 0 ? i : j) + 0.5);
+    }
+    const std::string path = Path("coord" + std::to_string(axis) + ".tif");
+    WriteTestTiff(path, t);
+    sources[axis] = RasterSource::Open(path);
+  }
+  const Body wgs84;
+  for (const auto& info : AllMappingMethods()) {
+    const Mapping m(info.method);
+    for (double tolerance : {0.01, 0.1}) {
+      ResampleOptions approx, exact;
+      approx.max_coordinate_error = tolerance;
+      exact.max_coordinate_error = 0;
+      const FaceGrid grid = FaceGrid::WholeFace(0, 240);
+      for (const auto& source : sources) {
+        const std::vector<float> a = Resample(*source, wgs84, m, grid, approx);
+        const std::vector<float> e = Resample(*source, wgs84, m, grid, exact);
+        double worst = 0;
+        for (std::size_t k = 0; k < a.size(); ++k) {
+          worst = std::max(worst, double(std::fabs(a[k] - e[k])));
+        }
+        EXPECT_LE(worst, tolerance + 2e-4) << info.name;  // + float rounding of the values
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace planet

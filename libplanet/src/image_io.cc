@@ -110,6 +110,14 @@ void WriteFloatTiff(const std::string& path, int width, int height, int channels
   WriteWithOiio(path, "tiff", spec, values.data());
 }
 
+void WriteTiff8(const std::string& path, int width, int height, int channels,
+                std::span<const std::uint8_t> pixels) {
+  OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
+  spec.attribute("compression", "none");
+  if (channels == 2 || channels == 4) spec.alpha_channel = channels - 1;
+  WriteWithOiio(path, "tiff", spec, pixels.data());
+}
+
 void WritePng8(const std::string& path, int width, int height, int channels,
                std::span<const std::uint8_t> pixels, int compression) {
   OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);

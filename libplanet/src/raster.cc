@@ -233,12 +233,13 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
                      " has no georeferencing: add --extent W,S,E,N (degrees), or --global "
                      "if it covers the whole planet");
   }
-  if (options.srgb && *options.srgb && spec.type != SampleType::kUInt8) {
-    throw InputError(Quote(path) + ": only uint8 samples can be sRGB imagery, this file has " +
+  if (options.imagery && *options.imagery && spec.type != SampleType::kUInt8) {
+    throw InputError(Quote(path) + ": only uint8 samples can be imagery, this file has " +
                      SampleTypeName(spec.type));
   }
-  spec.srgb = options.srgb ? *options.srgb
-                           : spec.type == SampleType::kUInt8 && spec.channels >= 3;
+  spec.imagery = options.imagery ? *options.imagery
+                                 : spec.type == SampleType::kUInt8 && spec.channels >= 3;
+  spec.srgb = spec.imagery && options.linear_light;
 
   // Blocks: 256 pixels a side, or the file's tile size where that is larger
   // and square, so that one block is whole tiles.
@@ -286,8 +287,8 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
                      ".." + std::to_string(y1 - 1) + " (" + why + "): the file is corrupt or truncated");
   }
 
-  // Decode to float: scale/offset, nodata and non-finite values -> NaN,
-  // sRGB -> linear light, colour premultiplied by alpha.
+  // Decode to float: scale/offset, nodata and non-finite values -> NaN;
+  // imagery to [0, 1] (sRGB -> linear light), colour premultiplied by alpha.
   std::vector<float> values(count);
   const bool has_nodata = spec_.nodata.has_value();
   const double nodata = has_nodata ? *spec_.nodata : 0;
@@ -341,9 +342,9 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
         }
       }
       is_nodata = is_nodata && match;  // nodata when every channel matches
-      if (spec_.srgb) {
+      if (spec_.imagery) {
         const int i = static_cast<int>(v);
-        values[p + c] = (alpha && c == nc - 1) ? i / 255.0f : srgb_lut[i];
+        values[p + c] = (alpha && c == nc - 1) || !spec_.srgb ? i / 255.0f : srgb_lut[i];
       } else {
         values[p + c] = static_cast<float>(v * spec_.scale + spec_.offset);
       }

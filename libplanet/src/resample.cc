@@ -185,22 +185,23 @@ class Sampler {
   int nc_;
 };
 
-constexpr int kChunkRows = 8;
+constexpr int kChunkRows = 32;
 
-// Longest run of pixels interpolated between two exact points.
-constexpr int kSpan = 32;
+// Longest run of pixels interpolated between exact points.
+constexpr int kSpan = 64;
 
 // Fills xs[0..n), ys[0..n) with the raster pixel coordinates of the image
-// points (s0 + i ds, t), i in [0, n): exactly at both ends of runs of kSpan
-// points, linearly in between where the exact values at the run's quarter,
-// middle and three-quarter points are all within max_error of the
-// interpolated ones (checking only the middle would miss an inflection in
-// the middle of the run); otherwise the run is halved. In a global raster x
-// continues across the antimeridian (it may leave [0, period)); PixelReader
-// wraps it back.
+// points (s0 + i ds, t), i in [0, n). The exact chain runs at both ends and
+// the middle of runs of kSpan points; in between, coordinates follow the
+// quadratic through those three where the exact values at the quarter points
+// are within max_error / 2 of it; otherwise each half is treated alike, down to
+// runs of 4 that are computed exactly; runs end at the face edges, middle and
+// diagonals. In a global raster x continues across
+// the antimeridian (it may leave [0, period)); PixelReader wraps it back.
 void PixelCoordinateRow(const Sampler& sampler, Face face, double s0, double ds, double t, int n,
-                        double period, double max_error, double* xs, double* ys) {
-  std::vector<char> known(static_cast<std::size_t>(n), 0);
+                        double period, double max_error, double* xs, double* ys,
+                        std::vector<char>& known) {
+  known.assign(static_cast<std::size_t>(n), 0);
   auto exact = [&](int i) {
     if (!known[i]) sampler.ImageToPixel(face, s0 + i * ds, t, &xs[i], &ys[i]);
     known[i] = 1;
@@ -213,39 +214,66 @@ void PixelCoordinateRow(const Sampler& sampler, Face face, double s0, double ds,
     }
     return x;
   };
-  // Fills the run (a, b), whose end points are exact.
+  // Fills the run [a, b], whose end points are exact.
   auto refine = [&](auto&& self, int a, int b) -> void {
     if (b - a < 2) return;
-    const double xb = unwrap(xs[a], xs[b]);
-    bool linear = b - a >= 4;
-    if (linear) {
-      for (int q = 1; q <= 3 && linear; ++q) {
-        const int m = a + q * (b - a) / 4;
-        exact(m);
-        const double f = double(m - a) / (b - a);
-        linear = std::fabs(xs[a] + f * (xb - xs[a]) - unwrap(xs[a], xs[m])) <= max_error &&
-                 std::fabs(ys[a] + f * (ys[b] - ys[a]) - ys[m]) <= max_error;
-      }
-    }
-    if (linear) {
-      for (int i = a + 1; i < b; ++i) {
-        if (known[i]) continue;
-        const double g = double(i - a) / (b - a);
-        xs[i] = xs[a] + g * (xb - xs[a]);
-        ys[i] = ys[a] + g * (ys[b] - ys[a]);
-      }
+    if (b - a < 4 || max_error <= 0) {
+      for (int i = a + 1; i < b; ++i) exact(i);
       return;
     }
-    const int m = (a + b) / 2;
+    const int m = (a + b) / 2, q1 = (a + m) / 2, q3 = (m + b) / 2;
     exact(m);
-    self(self, a, m);
-    self(self, m, b);
+    exact(q1);
+    exact(q3);
+    // The quadratic through a, m, b (Lagrange form, in unwrapped x).
+    const double xm = unwrap(xs[a], xs[m]), xb = unwrap(xs[a], xs[b]);
+    const double fm = double(m - a) / (b - a);
+    auto quad = [&](int i, double va, double vm, double vb) {
+      const double f = double(i - a) / (b - a);
+      return va * (f - fm) * (f - 1) / fm + vm * f * (f - 1) / (fm * (fm - 1)) +
+             vb * f * (f - fm) / (1 - fm);
+    };
+    // The residual can peak between the check points (at up to ~1.4 times
+    // their value on the tests' maps): check against half the allowed error.
+    const double check = 0.5 * max_error;
+    bool ok = true;
+    for (int q : {q1, q3}) {
+      ok = ok && std::fabs(quad(q, xs[a], xm, xb) - unwrap(xs[a], xs[q])) <= check &&
+           std::fabs(quad(q, ys[a], ys[m], ys[b]) - ys[q]) <= check;
+    }
+    if (!ok) {
+      self(self, a, m);
+      self(self, m, b);
+      return;
+    }
+    for (int i = a + 1; i < b; ++i) {
+      if (known[i]) continue;
+      xs[i] = quad(i, xs[a], xm, xb);
+      ys[i] = quad(i, ys[a], ys[m], ys[b]);
+    }
   };
+  // Runs never straddle the places where the coordinates have kinks or
+  // inflections that a quadratic cannot follow: the face edges s = 0 and 1
+  // (where the grid continues on the next face), the face's middle u' = 0 and
+  // its diagonals u' = +-v' (QSC's kinks, Everitt's |w|).
+  const double v = TToV(t);
+  std::vector<int> breaks = {0, n - 1};
+  for (double sb : {0.0, 1.0, 0.5, UToS(v), UToS(-v)}) {
+    const double x = (sb - s0) / ds;  // fractional index of the break
+    const int i = static_cast<int>(std::floor(x));
+    for (int k : {i, i + 1}) {
+      if (k > 0 && k < n - 1) breaks.push_back(k);
+    }
+  }
+  std::sort(breaks.begin(), breaks.end());
+  breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
   exact(0);
-  for (int a = 0; a < n - 1; a += kSpan) {
-    const int b = std::min(n - 1, a + kSpan);
-    exact(b);
-    refine(refine, a, b);
+  for (std::size_t r = 0; r + 1 < breaks.size(); ++r) {
+    for (int a = breaks[r]; a < breaks[r + 1]; a += kSpan) {
+      const int b = std::min(breaks[r + 1], a + kSpan);
+      exact(b);
+      refine(refine, a, b);
+    }
   }
 }
 
@@ -294,6 +322,7 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
       const int lw = w + 2;
       std::vector<double> xs(static_cast<std::size_t>(kChunkRows + 2) * lw);
       std::vector<double> ys(xs.size());
+      std::vector<char> known;
       float value[4], sub[4];
       // Which face region a lattice point lies in: the grid's face (0), past
       // one of its edges (1..4), or past a corner (-1, where only three faces
@@ -309,7 +338,7 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
           const std::size_t k = static_cast<std::size_t>(j - j0 + 1) * lw;
           PixelCoordinateRow(sampler, grid.face, grid.s0 - 0.5 * grid.step, grid.step,
                              grid.t0 + (j + 0.5) * grid.step, lw, 2 * half_period,
-                             options.max_coordinate_error, &xs[k], &ys[k]);
+                             options.max_coordinate_error, &xs[k], &ys[k], known);
         }
         for (int j = j0; j < j1; ++j) {
           float* row = out + static_cast<std::size_t>(j) * w * nc;

@@ -47,6 +47,8 @@ void AddRasterInputOptions(CLI::App& cmd, RasterInputOptions& o) {
   cmd.add_option("--cache-mb", o.cache_mb, "Input block cache, MiB")->capture_default_str();
   cmd.add_option("--kind", o.kind, "auto, elevation or imagery (auto: 8-bit RGB(A) is imagery)")
       ->capture_default_str();
+  cmd.add_flag("--no-linear-light", o.no_linear_light,
+               "Filter imagery's 8-bit sRGB codes as they are, not in linear light");
 }
 
 OpenedRaster OpenRasterInput(const std::string& path, const RasterInputOptions& o) {
@@ -65,16 +67,17 @@ OpenedRaster OpenRasterInput(const std::string& path, const RasterInputOptions& 
   }
   ro.cache_bytes = static_cast<std::size_t>(o.cache_mb) << 20;
   if (o.kind == "imagery") {
-    ro.srgb = true;
+    ro.imagery = true;
   } else if (o.kind == "elevation") {
-    ro.srgb = false;
+    ro.imagery = false;
   } else if (o.kind != "auto") {
     throw UsageError("--kind must be auto, elevation or imagery, got '" + o.kind + "'");
   }
   ro.warn = [](const std::string& w) { std::fprintf(stderr, "planet-tile: warning: %s\n", w.c_str()); };
   OpenedRaster r;
+  ro.linear_light = !o.no_linear_light;
   r.source = RasterSource::Open(path, ro);
-  r.imagery = r.source->spec().srgb;
+  r.imagery = r.source->spec().imagery;
   return r;
 }
 

@@ -39,9 +39,10 @@ struct RasterInputOptions {
   bool global = false;       ///< --global
   int cache_mb = 512;        ///< --cache-mb
   std::string kind = "auto"; ///< --kind auto|elevation|imagery
+  bool no_linear_light = false;  ///< --no-linear-light
 };
 
-/// Adds --extent, --global, --cache-mb and --kind.
+/// Adds --extent, --global, --cache-mb, --kind and --no-linear-light.
 void AddRasterInputOptions(CLI::App& cmd, RasterInputOptions& options);
 
 /// An opened input with the kind of data it holds.

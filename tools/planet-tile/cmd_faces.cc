@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <future>
+#include <memory>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -27,6 +29,9 @@ struct FacesOptions {
   RasterInputOptions raster;
   int threads = 0;
   bool force = false;
+  std::string format = "tif";
+  int supersample = 16;
+  double max_error = 0.01;
 };
 
 int RunFaces(const FacesOptions& o) {
@@ -40,11 +45,24 @@ int RunFaces(const FacesOptions& o) {
     throw UsageError("unknown filter '" + o.filter + "' (known: nearest, bilinear, bicubic)");
   }
   if (o.threads < 0) throw UsageError("-j must be at least 1 (0: all cores)");
+  if (!(o.max_error >= 0 && o.max_error <= 1)) {
+    throw UsageError("--max-error must lie in [0, 1] input pixels");
+  }
+  if (o.supersample < 1 || o.supersample > 64) {
+    throw UsageError("--supersample must lie in [1, 64], got " + std::to_string(o.supersample));
+  }
+  if (o.format != "tif" && o.format != "png") {
+    throw UsageError("--format must be tif or png, got '" + o.format + "'");
+  }
+
   if (fs::exists(o.output) && !o.force) {
     throw UsageError("output '" + o.output + "' exists: choose another -o or add --force");
   }
   const OpenedRaster raster = OpenRasterInput(o.input, o.raster);
   const RasterSpec& spec = raster.source->spec();
+  if (!raster.imagery && o.format == "png") {
+    throw UsageError("elevation faces are float32: use --format tif (png is for imagery)");
+  }
 
   // Everything goes into a fresh directory beside the output, renamed into
   // place once all six faces are written.
@@ -56,20 +74,38 @@ int RunFaces(const FacesOptions& o) {
     ResampleOptions ro;
     ro.filter = *filter;
     ro.threads = o.threads;
+    ro.max_supersample = o.supersample;
+    ro.max_coordinate_error = o.max_error;
     const bool terminal = isatty(2);
     const auto start = std::chrono::steady_clock::now();
+    // Face k is encoded and written on another thread while face k + 1 is
+    // resampled; the two buffers are reused (fresh pages cost a fault each).
+    const std::size_t count = static_cast<std::size_t>(o.size) * o.size * spec.channels;
+    std::unique_ptr<float[]> buffers[2] = {std::unique_ptr<float[]>(new float[count]),
+                                           std::unique_ptr<float[]>(new float[count])};
+    std::future<void> writing;
     for (Face face = 0; face < kFaceCount; ++face) {
       if (terminal) std::fprintf(stderr, "\rresampling face %d/6", face + 1);
-      const std::vector<float> values =
-          Resample(*raster.source, body, mapping, FaceGrid::WholeFace(face, o.size), ro);
-      const std::string name = "face-" + std::to_string(face);
-      if (raster.imagery) {
-        const std::vector<std::uint8_t> rgba = EncodeRgba8(values, spec.channels, spec.srgb);
-        WritePng8((partial / (name + ".png")).string(), o.size, o.size, 4, rgba, 1);
-      } else {
-        WriteFloatTiff((partial / (name + ".tif")).string(), o.size, o.size, spec.channels, values);
-      }
+      float* values = buffers[face % 2].get();
+      Resample(*raster.source, body, mapping, FaceGrid::WholeFace(face, o.size), ro, values);
+      if (writing.valid()) writing.get();
+      const std::string path =
+          (partial / ("face-" + std::to_string(face) + "." + o.format)).string();
+      writing = std::async(std::launch::async, [&, values, path] {
+        const std::span<const float> v(values, count);
+        if (raster.imagery) {
+          const std::vector<std::uint8_t> rgba = EncodeRgba8(v, spec.channels, spec.srgb);
+          if (o.format == "png") {
+            WritePng8(path, o.size, o.size, 4, rgba, 1);
+          } else {
+            WriteTiff8(path, o.size, o.size, 4, rgba);
+          }
+        } else {
+          WriteFloatTiff(path, o.size, o.size, spec.channels, v);
+        }
+      });
     }
+    writing.get();
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (terminal) std::fprintf(stderr, "\r");
@@ -77,7 +113,8 @@ int RunFaces(const FacesOptions& o) {
     fs::rename(partial, out);
     std::printf("wrote 6 faces of %d x %d (%s, %s, %s) to %s in %.2f s (%.1f Mpixel/s)\n", o.size,
                 o.size, mapping.ToString().c_str(), ResampleFilterName(*filter),
-                raster.imagery ? "PNG RGBA imagery" : "float32 TIFF", out.string().c_str(),
+                raster.imagery ? (o.format == "png" ? "RGBA PNG" : "RGBA TIFF") : "float32 TIFF",
+                out.string().c_str(),
                 seconds, 6.0 * o.size * o.size / seconds / 1e6);
   } catch (...) {
     std::error_code ignored;
@@ -104,6 +141,16 @@ void AddFacesCommand(CLI::App& app, Runner& run) {
   AddRasterInputOptions(*cmd, o->raster);
   cmd->add_option("-j,--threads", o->threads, "Worker threads (0: all cores)")->capture_default_str();
   cmd->add_flag("--force", o->force, "Replace an existing output directory");
+  cmd->add_option("--supersample", o->supersample,
+                  "Most samples per pixel axis where a pixel covers many input pixels (1: point "
+                  "sampling only)")
+      ->capture_default_str();
+  cmd->add_option("--max-error", o->max_error,
+                  "Largest error of interpolated input coordinates, input pixels (0: exact "
+                  "chain at every pixel)")
+      ->capture_default_str();
+  cmd->add_option("--format", o->format, "tif (float32 or RGBA8) or png (imagery only)")
+      ->capture_default_str();
   cmd->callback([&run, o] { run = [o] { return RunFaces(*o); }; });
 }
 

@@ -30,6 +30,10 @@ std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channel
 void WriteFloatTiff(const std::string& path, int width, int height, int channels,
                     std::span<const float> values);
 
+/// Writes 8-bit pixels (`channels` 1..4) to an uncompressed TIFF, atomically.
+void WriteTiff8(const std::string& path, int width, int height, int channels,
+                std::span<const std::uint8_t> pixels);
+
 /// Writes 8-bit pixels (`channels` 1..4) to a PNG at zlib level
 /// `compression` (0..9), atomically. Throws std::runtime_error on failure.
 void WritePng8(const std::string& path, int width, int height, int channels,

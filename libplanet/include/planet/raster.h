@@ -80,8 +80,10 @@ struct RasterSpec {
   int tile_width = 0, tile_height = 0;  ///< for tiled files
   std::string format;             ///< OpenImageIO's format name ("tiff", "jpeg", ...)
 
-  /// Whether colour channels are sRGB-encoded 8-bit values that blocks
-  /// decode to linear light (see RasterOpenOptions::srgb).
+  /// Whether this is 8-bit imagery (see RasterOpenOptions::imagery): blocks
+  /// hold its channels normalised to [0, 1], colour premultiplied by alpha.
+  bool imagery = false;
+  /// Whether imagery colour is sRGB decoded to linear light in blocks.
   bool srgb = false;
 
   /// Whether the last channel is alpha (2 or 4 channels).
@@ -95,16 +97,20 @@ struct RasterOpenOptions {
   std::optional<Extent> extent;
   /// Byte budget of the decoded-block cache (--cache-mb).
   std::size_t cache_bytes = std::size_t(512) << 20;
-  /// Whether 8-bit colour is sRGB to decode to linear light; unset: yes for
-  /// uint8 with 3 or 4 channels (imagery), no otherwise. Only uint8 can be.
-  std::optional<bool> srgb;
+  /// Whether the raster is 8-bit imagery rather than elevation (or other
+  /// data); unset: yes for uint8 with 3 or 4 channels. Only uint8 can be.
+  std::optional<bool> imagery;
+  /// Whether imagery colour is sRGB, filtered in linear light (decoded on
+  /// read, encoded on write: averaging sRGB codes directly darkens edges and
+  /// fine detail). False filters the 8-bit codes as they are.
+  bool linear_light = true;
   /// Receives warnings (lossy float64, CRS ellipsoid differs, ...).
   std::function<void(const std::string&)> warn;
 };
 
 /// One decoded block of a raster: float32 samples, channel-interleaved,
 /// `width` x `height` pixels from (x0, y0). Values are raw * scale + offset;
-/// sRGB imagery is decoded to linear light in [0, 1], alpha to [0, 1] and
+/// imagery is normalised to [0, 1] (colour in linear light when sRGB) with
 /// colour premultiplied by alpha. A pixel whose raw value equals the nodata
 /// value holds NaN in every channel.
 struct RasterBlock {

@@ -5,11 +5,13 @@
 // tile borders) -> Mapping::Inverse -> standard (u, v) -> direction -> Body
 // -> geodetic (lat, lon) -> raster pixel coordinates -> a filtered value.
 //
-// Coordinates. The chain runs exactly at both ends of runs of 32 output
-// pixels along each row; in between, input coordinates are interpolated
-// linearly where the exact chain at the run's quarter points agrees within
-// ResampleOptions::max_coordinate_error (0.01 input pixel by default), and
-// the run is halved otherwise (near the poles, kinks of QSC, ...).
+// Coordinates. The chain runs exactly at both ends and the middle of runs of
+// 64 output pixels along each row; in between, input coordinates follow the
+// quadratic through those three points where the exact chain at the run's
+// quarter points agrees with it within half of
+// ResampleOptions::max_coordinate_error (0.01 input pixel by default; the
+// half leaves room for the residual between the check points); otherwise each half is treated alike, down
+// to runs of 4 computed exactly (near the poles, at QSC's kinks, ...).
 //
 // Filtering. Where an output pixel covers less than 1.5 input pixels along
 // both of its axes, the value is the chosen point filter at the pixel centre.
