@@ -64,8 +64,7 @@ TEST_F(RasterTest, ReadsTheShippedEtopo5) {
   EXPECT_NEAR(s.geo.crs_semi_major, 6378137, 1e-6);
   // The north pole row is ice (about 1400 m in ETOPO5), Everest's cell about 8000 m... the
   // highest value in the file is 7833 m.
-  auto block = r->Block(0, 0);
-  EXPECT_EQ(block->Pixel(0, 0)[0], block->Pixel(100, 0)[0]);  // one value all along the pole row
+  EXPECT_EQ(r->PixelValues(0, 0)[0], r->PixelValues(100, 0)[0]);  // one value all along the pole row
 }
 
 TEST_F(RasterTest, ReadsEgm96NodataTag) {
@@ -89,8 +88,7 @@ TEST_F(RasterTest, GlobalImageWithoutGeoreferencingNeedsAnExtent) {
   EXPECT_EQ(r->spec().geo.crs, "--extent");
   EXPECT_DOUBLE_EQ(r->spec().geo.lon_step, 360.0 / 2700);
   // Decoded to linear light in [0, 1].
-  auto b = r->Block(1350, 675);
-  const float* p = b->Pixel(1350, 675);
+  const std::vector<float> p = r->PixelValues(1350, 675);
   for (int c = 0; c < 3; ++c) {
     EXPECT_GE(p[c], 0);
     EXPECT_LE(p[c], 1);
@@ -121,7 +119,7 @@ TEST_F(RasterTest, ReadsModelTransformationAndScaleOffset) {
   EXPECT_DOUBLE_EQ(r->spec().geo.lat_step, 45);
   EXPECT_DOUBLE_EQ(r->spec().scale, 0.5);
   EXPECT_DOUBLE_EQ(r->spec().offset, 100);
-  EXPECT_FLOAT_EQ(r->Block(3, 2)->Pixel(3, 2)[0], 100 + 0.5 * 23);
+  EXPECT_FLOAT_EQ(r->PixelValues(3, 2)[0], 100 + 0.5 * 23);
 }
 
 TEST_F(RasterTest, NodataPixelsBecomeNaN) {
@@ -136,9 +134,8 @@ TEST_F(RasterTest, NodataPixelsBecomeNaN) {
     WriteTestTiff(Path(ty + ".tif"), t);
     auto r = RasterSource::Open(Path(ty + ".tif"));
     EXPECT_STREQ(SampleTypeName(r->spec().type), type);
-    auto b = r->Block(0, 0);
-    EXPECT_TRUE(std::isnan(b->Pixel(2, 1)[0])) << type;
-    EXPECT_EQ(b->Pixel(3, 1)[0], 13) << type;
+    EXPECT_TRUE(std::isnan(r->PixelValues(2, 1)[0])) << type;
+    EXPECT_EQ(r->PixelValues(3, 1)[0], 13) << type;
   }
 }
 
@@ -149,9 +146,8 @@ TEST_F(RasterTest, FloatNodataComparesExactly) {
   t.nodata = "-88.8888";
   WriteTestTiff(Path("n.tif"), t);
   auto r = RasterSource::Open(Path("n.tif"));
-  auto b = r->Block(0, 0);
-  EXPECT_TRUE(std::isnan(b->Pixel(5, 0)[0]));
-  EXPECT_FLOAT_EQ(b->Pixel(6, 0)[0], -88.88f);
+  EXPECT_TRUE(std::isnan(r->PixelValues(5, 0)[0]));
+  EXPECT_FLOAT_EQ(r->PixelValues(6, 0)[0], -88.88f);
 }
 
 TEST_F(RasterTest, TiledAndStripedFilesReadTheSame) {
@@ -171,7 +167,7 @@ TEST_F(RasterTest, TiledAndStripedFilesReadTheSame) {
   EXPECT_TRUE(b->spec().tiled);
   for (int y = 0; y < 300; y += 7) {
     for (int x = 0; x < 600; x += 13) {
-      EXPECT_EQ(a->Block(x, y)->Pixel(x, y)[0], b->Block(x, y)->Pixel(x, y)[0]);
+      EXPECT_EQ(a->PixelValues(x, y)[0], b->PixelValues(x, y)[0]);
     }
   }
   // A striped file is decoded once per band of rows, not once per block.
@@ -187,7 +183,7 @@ TEST_F(RasterTest, CacheStaysWithinItsBudget) {
   t.values.assign(static_cast<std::size_t>(t.width) * t.height, 1.0);
   WriteTestTiff(Path("big.tif"), t);
   RasterOpenOptions o;
-  o.cache_bytes = 3 * 256 * 256 * 4;  // three blocks
+  o.cache_bytes = 3 * 256 * 256 * 4;  // three blocks of float32
   auto r = RasterSource::Open(Path("big.tif"), o);
   for (int y = 0; y < 512; y += 256) {
     for (int x = 0; x < 1024; x += 256) r->Block(x, y);

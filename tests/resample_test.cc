@@ -126,7 +126,7 @@ TEST_F(ResampleTest, NearestMatchesTheInputPixelOnRealData) {
       d -= 360 * std::floor(d / 360);
       const int x = static_cast<int>(d / spec.geo.lon_step);
       const int y = static_cast<int>((spec.geo.north - ll.lat) / spec.geo.lat_step);
-      const float expected = source->Block(x, y)->Pixel(x, y)[0];
+      const float expected = source->PixelValues(x, y)[0];
       // The coordinate interpolation (0.01 pixel) may move a sample next to
       // a pixel edge into the neighbour.
       const double fx = d / spec.geo.lon_step - x, fy = (spec.geo.north - ll.lat) / spec.geo.lat_step - y;
@@ -147,7 +147,7 @@ TEST_F(ResampleTest, PolesTakeThePoleRows) {
     float lo = 1e9f, hi = -1e9f;
     for (int y = row0; y <= row1; ++y) {
       for (int x = 0; x < w; ++x) {
-        const float v = source->Block(x, y)->Pixel(x, y)[0];
+        const float v = source->PixelValues(x, y)[0];
         lo = std::min(lo, v);
         hi = std::max(hi, v);
       }

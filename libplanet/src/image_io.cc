@@ -31,7 +31,7 @@ std::string TempPathFor(const std::string& path) {
   return path + ".tmp-" + std::to_string(getpid());
 }
 
-void Commit(const std::string& tmp, const std::string& path) {
+void RenameIntoPlace(const std::string& tmp, const std::string& path) {
   if (std::rename(tmp.c_str(), path.c_str()) != 0) {
     const std::string why = std::strerror(errno);
     std::remove(tmp.c_str());
@@ -48,7 +48,7 @@ void WriteWithOiio(const std::string& path, const std::string& format_hint,
     std::remove(tmp.c_str());
     throw std::runtime_error("cannot write '" + path + "': " + (why.empty() ? "write failed" : why));
   }
-  Commit(tmp, path);
+  RenameIntoPlace(tmp, path);
 }
 
 }  // namespace
@@ -125,6 +125,57 @@ void WritePng8(const std::string& path, int width, int height, int channels,
   WriteWithOiio(path, "png", spec, pixels.data());
 }
 
+struct ImageWriter::Impl {
+  std::string path, tmp;
+  std::unique_ptr<OIIO::ImageOutput> out;
+  OIIO::TypeDesc type;
+  bool committed = false;
+};
+
+ImageWriter::ImageWriter(const std::string& path, int width, int height, int channels,
+                         Sample sample)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->path = path;
+  impl_->tmp = TempPathFor(path);
+  impl_->type = sample == Sample::kUInt8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
+  const bool png = path.size() > 4 && path.compare(path.size() - 4, 4, ".png") == 0;
+  OIIO::ImageSpec spec(width, height, channels, impl_->type);
+  if (png) {
+    spec.attribute("png:compressionLevel", 1);
+  } else {
+    spec.attribute("compression", "none");
+  }
+  if (sample == Sample::kUInt8 && (channels == 2 || channels == 4)) spec.alpha_channel = channels - 1;
+  impl_->out = OIIO::ImageOutput::create(png ? "png" : "tiff");
+  if (!impl_->out || !impl_->out->open(impl_->tmp, spec)) {
+    const std::string why = impl_->out ? impl_->out->geterror() : OIIO::geterror();
+    std::remove(impl_->tmp.c_str());
+    throw std::runtime_error("cannot write '" + path + "': " + why);
+  }
+}
+
+ImageWriter::~ImageWriter() {
+  if (!impl_->committed) {
+    if (impl_->out) impl_->out->close();
+    std::remove(impl_->tmp.c_str());
+  }
+}
+
+void ImageWriter::WriteRows(int y0, int y1, const void* data) {
+  if (!impl_->out->write_scanlines(y0, y1, 0, impl_->type, data)) {
+    throw std::runtime_error("cannot write '" + impl_->path + "': " + impl_->out->geterror());
+  }
+}
+
+void ImageWriter::Commit() {
+  if (!impl_->out->close()) {
+    throw std::runtime_error("cannot write '" + impl_->path + "': " + impl_->out->geterror());
+  }
+  impl_->out.reset();
+  RenameIntoPlace(impl_->tmp, impl_->path);
+  impl_->committed = true;
+}
+
 void WriteFileAtomically(const std::string& path, std::span<const std::uint8_t> bytes) {
   const std::string tmp = TempPathFor(path);
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
@@ -135,7 +186,7 @@ void WriteFileAtomically(const std::string& path, std::span<const std::uint8_t> 
     std::remove(tmp.c_str());
     throw std::runtime_error("cannot write '" + path + "': " + std::strerror(errno));
   }
-  Commit(tmp, path);
+  RenameIntoPlace(tmp, path);
 }
 
 }  // namespace planet

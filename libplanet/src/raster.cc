@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
@@ -86,6 +87,10 @@ struct RasterSource::Impl {
   OIIO::TypeDesc file_type;
   std::function<void(const std::string&)> warn;
   std::atomic<bool> warned_range{false};
+  // Decoding: for 8- and 16-bit samples a table from raw value to value
+  // (NaN where the raw value is nodata in a one-channel raster); colour and
+  // alpha channels of imagery have their own tables.
+  std::vector<float> lut, alpha_lut;
 
   // The LRU cache of decoded blocks, keyed by block row * columns + column.
   std::mutex cache_mutex;
@@ -102,8 +107,8 @@ struct RasterSource::Impl {
     std::lock_guard lock(cache_mutex);
     if (blocks.count(key)) return;
     lru.push_front(key);
-    bytes += block->values.size() * sizeof(float);
-    stats.bytes_read += block->values.size() * sizeof(float);
+    bytes += block->data.size();
+    stats.bytes_read += block->data.size();
     ++stats.block_reads;
     blocks.emplace(key, Entry{std::move(block), lru.begin()});
     // Evict least recently used blocks, keeping at least the new one.
@@ -111,7 +116,7 @@ struct RasterSource::Impl {
       const long long old = lru.back();
       lru.pop_back();
       auto it = blocks.find(old);
-      bytes -= it->second.block->values.size() * sizeof(float);
+      bytes -= it->second.block->data.size();
       blocks.erase(it);
     }
     stats.peak_bytes = std::max(stats.peak_bytes, bytes);
@@ -241,10 +246,46 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
                                  : spec.type == SampleType::kUInt8 && spec.channels >= 3;
   spec.srgb = spec.imagery && options.linear_light;
 
+  // Decoding tables for 8- and 16-bit samples.
+  if (spec.type == SampleType::kUInt8 || spec.type == SampleType::kUInt16 ||
+      spec.type == SampleType::kInt16) {
+    const int n = spec.type == SampleType::kUInt8 ? 256 : 65536;
+    impl.lut.resize(n);
+    impl.alpha_lut.resize(n);
+    const float kNaN = std::numeric_limits<float>::quiet_NaN();
+    for (int code = 0; code < n; ++code) {
+      // The raw value of this code: int16 codes are the two's complement bits.
+      const double raw = spec.type == SampleType::kInt16 ? static_cast<std::int16_t>(code) : code;
+      float v;
+      if (spec.imagery) {
+        v = spec.srgb ? SrgbToLinear(static_cast<float>(raw / 255.0)) : static_cast<float>(raw / 255.0);
+        impl.alpha_lut[code] = static_cast<float>(raw / 255.0);
+      } else {
+        v = static_cast<float>(raw * spec.scale + spec.offset);
+        impl.alpha_lut[code] = v;
+      }
+      if (spec.channels == 1 && spec.nodata && raw == *spec.nodata) v = kNaN;
+      impl.lut[code] = std::isfinite(v) ? v : kNaN;
+    }
+  }
+  PixelDecoder& d = source->decoder_;
+  d.lut = impl.lut.empty() ? nullptr : impl.lut.data();
+  d.alpha_lut = impl.alpha_lut.empty() ? nullptr : impl.alpha_lut.data();
+  d.channels = spec.channels;
+  d.alpha = spec.has_alpha();
+  d.multi_nodata = spec.nodata.has_value() && spec.channels > 1;
+  d.float_nodata = spec.nodata.has_value() && spec.type == SampleType::kFloat32;
+  d.nodata = spec.nodata.value_or(0);
+  d.nodata_f = static_cast<float>(d.nodata);
+  d.scale = static_cast<float>(spec.scale);
+  d.offset = static_cast<float>(spec.offset);
+
   // Blocks: 256 pixels a side, or the file's tile size where that is larger
   // and square, so that one block is whole tiles.
+  // Always a power of two, so that pixel -> block is a shift.
   source->block_size_ = 256;
-  if (spec.tiled && spec.tile_width == spec.tile_height && spec.tile_width > 256) {
+  if (spec.tiled && spec.tile_width == spec.tile_height && spec.tile_width > 256 &&
+      std::has_single_bit(static_cast<unsigned>(spec.tile_width))) {
     source->block_size_ = spec.tile_width;
   }
   return source;
@@ -287,80 +328,31 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
                      ".." + std::to_string(y1 - 1) + " (" + why + "): the file is corrupt or truncated");
   }
 
-  // Decode to float: scale/offset, nodata and non-finite values -> NaN;
-  // imagery to [0, 1] (sRGB -> linear light), colour premultiplied by alpha.
-  std::vector<float> values(count);
-  const bool has_nodata = spec_.nodata.has_value();
-  const double nodata = has_nodata ? *spec_.nodata : 0;
-  const float nodata_f = static_cast<float>(nodata);
-  const float kNaN = std::numeric_limits<float>::quiet_NaN();
-  static const std::vector<float> srgb_lut = [] {
-    std::vector<float> lut(256);
-    for (int i = 0; i < 256; ++i) lut[i] = SrgbToLinear(i / 255.0f);
-    return lut;
-  }();
-  const bool alpha = spec_.has_alpha();
-  const int colour_channels = alpha ? nc - 1 : nc;
-  bool lost_range = false;
-  for (std::size_t p = 0; p < count; p += nc) {
-    bool is_nodata = has_nodata;
-    for (int c = 0; c < nc; ++c) {
-      double v = 0;
-      bool match = false;
-      switch (spec_.type) {
-        case SampleType::kUInt8: v = raw[p + c]; match = v == nodata; break;
-        case SampleType::kUInt16: {
-          std::uint16_t r;
-          std::memcpy(&r, raw.data() + (p + c) * 2, 2);
-          v = r;
-          match = v == nodata;
-          break;
-        }
-        case SampleType::kInt16: {
-          std::int16_t r;
-          std::memcpy(&r, raw.data() + (p + c) * 2, 2);
-          v = r;
-          match = v == nodata;
-          break;
-        }
-        case SampleType::kFloat32: {
-          float r;
-          std::memcpy(&r, raw.data() + (p + c) * 4, 4);
-          v = r;
-          match = r == nodata_f;
-          break;
-        }
-        case SampleType::kFloat64: {
-          double r;
-          std::memcpy(&r, raw.data() + (p + c) * 8, 8);
-          v = r;
-          match = r == nodata;
-          if (std::isfinite(r) && std::fabs(r) > std::numeric_limits<float>::max()) {
-            lost_range = true;
-          }
-          break;
-        }
+  // float64 is narrowed to float32 here (no data and values beyond the
+  // float32 range become NaN); other types stay as the file has them.
+  const SampleType stored = spec_.type == SampleType::kFloat64 ? SampleType::kFloat32 : spec_.type;
+  if (spec_.type == SampleType::kFloat64) {
+    std::vector<unsigned char> narrow(count * 4);
+    bool lost_range = false;
+    const float kNaN = std::numeric_limits<float>::quiet_NaN();
+    for (std::size_t k = 0; k < count; ++k) {
+      double r;
+      std::memcpy(&r, raw.data() + k * 8, 8);
+      float f = static_cast<float>(r);
+      if (spec_.nodata && r == *spec_.nodata) f = kNaN;
+      if (std::isfinite(r) && !std::isfinite(f)) {
+        lost_range = true;
+        f = kNaN;
       }
-      is_nodata = is_nodata && match;  // nodata when every channel matches
-      if (spec_.imagery) {
-        const int i = static_cast<int>(v);
-        values[p + c] = (alpha && c == nc - 1) || !spec_.srgb ? i / 255.0f : srgb_lut[i];
-      } else {
-        values[p + c] = static_cast<float>(v * spec_.scale + spec_.offset);
-      }
+      std::memcpy(narrow.data() + k * 4, &f, 4);
     }
-    bool finite = true;
-    for (int c = 0; c < nc; ++c) finite = finite && std::isfinite(values[p + c]);
-    if (is_nodata || !finite) {
-      for (int c = 0; c < nc; ++c) values[p + c] = kNaN;
-    } else if (alpha) {
-      const float a = values[p + nc - 1];
-      for (int c = 0; c < colour_channels; ++c) values[p + c] *= a;
+    raw.swap(narrow);
+    if (lost_range && impl.warn && !impl.warned_range.exchange(true)) {
+      impl.warn(Quote(spec_.path) + ": float64 values beyond the float32 range became no data");
     }
   }
-  if (lost_range && impl.warn && !impl.warned_range.exchange(true)) {
-    impl.warn(Quote(spec_.path) + ": float64 values beyond the float32 range became no data");
-  }
+  const std::size_t sample = stored == SampleType::kUInt8 ? 1 : stored == SampleType::kFloat32 ? 4 : 2;
+  const std::vector<unsigned char>& values = raw;
 
   // Cut the decoded region into blocks and insert them all.
   std::shared_ptr<const RasterBlock> wanted;
@@ -371,17 +363,27 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
     block->width = std::min(b, x1 - cx0);
     block->height = h;
     block->channels = nc;
-    block->values.resize(static_cast<std::size_t>(block->width) * h * nc);
+    block->type = stored;
+    const std::size_t row_bytes = static_cast<std::size_t>(block->width) * nc * sample;
+    block->data.resize(row_bytes * h);
     for (int row = 0; row < h; ++row) {
-      std::memcpy(block->values.data() + static_cast<std::size_t>(row) * block->width * nc,
-                  values.data() + (static_cast<std::size_t>(row) * w + (cx0 - x0)) * nc,
-                  static_cast<std::size_t>(block->width) * nc * sizeof(float));
+      std::memcpy(block->data.data() + static_cast<std::size_t>(row) * row_bytes,
+                  values.data() + (static_cast<std::size_t>(row) * w + (cx0 - x0)) * nc * sample,
+                  row_bytes);
     }
     const long long k = static_cast<long long>(by) * columns + cx0 / b;
     if (k == key) wanted = block;
     impl.Insert(k, std::move(block));
   }
   return wanted;
+}
+
+std::vector<float> RasterSource::PixelValues(int x, int y) const {
+  std::vector<float> v(spec_.channels);
+  if (!Decode(*Block(x, y), x, y, v.data())) {
+    std::fill(v.begin(), v.end(), std::numeric_limits<float>::quiet_NaN());
+  }
+  return v;
 }
 
 }  // namespace planet

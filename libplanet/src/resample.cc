@@ -1,6 +1,7 @@
 #include "planet/resample.h"
 
 #include <algorithm>
+#include <bit>
 #include <atomic>
 #include <cmath>
 #include <exception>
@@ -11,6 +12,13 @@
 namespace planet {
 namespace {
 
+// floor() as an int without a libm call (x86-64's baseline has no SSE4.1
+// rounding instruction); |x| < 2^31.
+inline int FloorInt(double x) {
+  const int i = static_cast<int>(x);
+  return i - (x < i);
+}
+
 // Reads pixels of one raster for one thread: a few recently used blocks are
 // kept without locking; wrapping in longitude and across the poles happens
 // here.
@@ -20,7 +28,9 @@ class PixelReader {
       : source_(source),
         spec_(source.spec()),
         block_(source.block_size()),
+        shift_(std::countr_zero(static_cast<unsigned>(block_))),
         columns_((spec_.width + block_ - 1) / block_),
+        decoder_(source.decoder()),
         period_(spec_.geo.PeriodColumns(spec_.width)) {
     // A global raster whose first (last) row ends exactly at a pole: the row
     // beyond it is the same row half way round the planet.
@@ -33,7 +43,7 @@ class PixelReader {
 
   // The block holding in-range pixel (i, j) (0 <= i < width, 0 <= j < height).
   const RasterBlock* BlockAt(int i, int j) {
-    const long long key = static_cast<long long>(j / block_) * columns_ + i / block_;
+    const long long key = static_cast<long long>(j >> shift_) * columns_ + (i >> shift_);
     for (const Slot& s : slots_) {
       if (s.key == key) return s.block.get();
     }
@@ -44,27 +54,31 @@ class PixelReader {
     return s.block.get();
   }
 
-  // Channels of pixel (i, j), or nullptr where there is no valid pixel.
-  const float* Get(int i, int j) {
+  // Decodes pixel (i, j) into out[0..channels); false where there is no
+  // valid pixel (outside the raster, or no data).
+  bool Get(int i, int j, float* out) {
     const int h = spec_.height;
     if (j < 0) {
-      if (!north_pole_ || j < -h) return nullptr;
+      if (!north_pole_ || j < -h) return false;
       j = -1 - j;
       i += period_ / 2;
     } else if (j >= h) {
-      if (!south_pole_ || j >= 2 * h) return nullptr;
+      if (!south_pole_ || j >= 2 * h) return false;
       j = 2 * h - 1 - j;
       i += period_ / 2;
     }
     if (period_ > 0) {
-      i %= period_;
-      if (i < 0) i += period_;
+      if (i < 0 || i >= period_) {
+        i %= period_;
+        if (i < 0) i += period_;
+      }
     } else if (i < 0 || i >= spec_.width) {
-      return nullptr;
+      return false;
     }
-    const float* p = BlockAt(i, j)->Pixel(i, j);
-    return std::isnan(p[0]) ? nullptr : p;
+    return decoder_.Decode(*BlockAt(i, j), i, j, out);
   }
+
+  const PixelDecoder& decoder() const { return decoder_; }
 
  private:
   static constexpr int kSlots = 8;
@@ -74,7 +88,9 @@ class PixelReader {
   };
   const RasterSource& source_;
   const RasterSpec& spec_;
-  int block_, columns_, period_;
+  int block_, shift_, columns_;
+  PixelDecoder decoder_;
+  int period_;
   bool north_pole_ = false, south_pole_ = false;
   Slot slots_[kSlots];
   int next_ = 0;
@@ -112,45 +128,51 @@ class Sampler {
   // The filtered value at raster pixel coordinates (x, y) into out[0..nc);
   // false where the pixel under (x, y) is not valid.
   bool Sample(double x, double y, float* out) {
-    const int cx = static_cast<int>(std::floor(x));
-    int cy = static_cast<int>(std::floor(y));
+    const int cx = FloorInt(x);
+    int cy = FloorInt(y);
     if (cy == spec_.height && y <= spec_.height * (1 + 1e-12)) cy = spec_.height - 1;  // lat -90
-    const float* centre = reader_.Get(cx, cy);
-    if (!centre) return false;
+    float centre[4];
+    if (!reader_.Get(cx, cy, centre)) return false;
     if (filter_ == ResampleFilter::kNearest) {
       std::copy(centre, centre + nc_, out);
       return true;
     }
     const double fx = x - 0.5, fy = y - 0.5;
-    const int ix = static_cast<int>(std::floor(fx)), iy = static_cast<int>(std::floor(fy));
+    const int ix = FloorInt(fx), iy = FloorInt(fy);
     const double wx = fx - ix, wy = fy - iy;
     if (filter_ == ResampleFilter::kBicubic && Bicubic(ix, iy, wx, wy, out)) return true;
-    // Fast path: all four taps inside the raster and one block, all valid.
+    float p[4][4];
+    bool ok[4];
+    // Fast path: all four taps inside the raster and one block.
     if (ix >= 0 && iy >= 0 && ix + 1 < spec_.width && iy + 1 < spec_.height) {
       const RasterBlock* b = reader_.BlockAt(ix, iy);
       if (ix + 1 < b->x0 + b->width && iy + 1 < b->y0 + b->height) {
-        const float* p00 = b->Pixel(ix, iy);
-        const float* p10 = p00 + nc_;
-        const float* p01 = p00 + static_cast<std::size_t>(b->width) * nc_;
-        const float* p11 = p01 + nc_;
-        if (!std::isnan(p00[0]) && !std::isnan(p10[0]) && !std::isnan(p01[0]) &&
-            !std::isnan(p11[0])) {
+        const PixelDecoder& src = reader_.decoder();
+        ok[0] = src.Decode(*b, ix, iy, p[0]);
+        ok[1] = src.Decode(*b, ix + 1, iy, p[1]);
+        ok[2] = src.Decode(*b, ix, iy + 1, p[2]);
+        ok[3] = src.Decode(*b, ix + 1, iy + 1, p[3]);
+        if (ok[0] && ok[1] && ok[2] && ok[3]) {
           for (int c = 0; c < nc_; ++c) {
-            const double top = p00[c] + wx * (p10[c] - p00[c]);
-            const double bottom = p01[c] + wx * (p11[c] - p01[c]);
+            const double top = p[0][c] + wx * (p[1][c] - p[0][c]);
+            const double bottom = p[2][c] + wx * (p[3][c] - p[2][c]);
             out[c] = static_cast<float>(top + wy * (bottom - top));
           }
           return true;
         }
+      } else {
+        for (int k = 0; k < 4; ++k) ok[k] = reader_.Get(ix + (k & 1), iy + (k >> 1), p[k]);
       }
+    } else {
+      for (int k = 0; k < 4; ++k) ok[k] = reader_.Get(ix + (k & 1), iy + (k >> 1), p[k]);
     }
+    // Some taps missing: renormalise over the valid ones (the centre pixel,
+    // one of them, is valid).
     double acc[4] = {0, 0, 0, 0}, wsum = 0;
     const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
     for (int k = 0; k < 4; ++k) {
-      if (w[k] == 0) continue;
-      const float* p = reader_.Get(ix + (k & 1), iy + (k >> 1));
-      if (!p) continue;
-      for (int c = 0; c < nc_; ++c) acc[c] += w[k] * p[c];
+      if (!ok[k] || w[k] == 0) continue;
+      for (int c = 0; c < nc_; ++c) acc[c] += w[k] * p[k][c];
       wsum += w[k];
     }
     for (int c = 0; c < nc_; ++c) out[c] = static_cast<float>(acc[c] / wsum);
@@ -167,8 +189,8 @@ class Sampler {
     double acc[4] = {0, 0, 0, 0};
     for (int b = 0; b < 4; ++b) {
       for (int a = 0; a < 4; ++a) {
-        const float* p = reader_.Get(ix - 1 + a, iy - 1 + b);
-        if (!p) return false;
+        float p[4];
+        if (!reader_.Get(ix - 1 + a, iy - 1 + b, p)) return false;
         const double w = kx[a] * ky[b];
         for (int c = 0; c < nc_; ++c) acc[c] += w * p[c];
       }

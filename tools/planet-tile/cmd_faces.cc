@@ -78,34 +78,43 @@ int RunFaces(const FacesOptions& o) {
     ro.max_coordinate_error = o.max_error;
     const bool terminal = isatty(2);
     const auto start = std::chrono::steady_clock::now();
-    // Face k is encoded and written on another thread while face k + 1 is
-    // resampled; the two buffers are reused (fresh pages cost a fault each).
-    const std::size_t count = static_cast<std::size_t>(o.size) * o.size * spec.channels;
-    std::unique_ptr<float[]> buffers[2] = {std::unique_ptr<float[]>(new float[count]),
-                                           std::unique_ptr<float[]>(new float[count])};
-    std::future<void> writing;
+    // Each face is resampled in bands of rows; band k is encoded and
+    // written on another thread while band k + 1 is resampled, so memory
+    // holds two bands, not whole faces.
+    constexpr int kBandRows = 128;
+    const int band_rows = std::min(kBandRows, o.size);
+    const std::size_t band_count = static_cast<std::size_t>(o.size) * band_rows * spec.channels;
+    std::vector<float> bands[2] = {std::vector<float>(band_count), std::vector<float>(band_count)};
     for (Face face = 0; face < kFaceCount; ++face) {
       if (terminal) std::fprintf(stderr, "\rresampling face %d/6", face + 1);
-      float* values = buffers[face % 2].get();
-      Resample(*raster.source, body, mapping, FaceGrid::WholeFace(face, o.size), ro, values);
-      if (writing.valid()) writing.get();
       const std::string path =
           (partial / ("face-" + std::to_string(face) + "." + o.format)).string();
-      writing = std::async(std::launch::async, [&, values, path] {
-        const std::span<const float> v(values, count);
-        if (raster.imagery) {
-          const std::vector<std::uint8_t> rgba = EncodeRgba8(v, spec.channels, spec.srgb);
-          if (o.format == "png") {
-            WritePng8(path, o.size, o.size, 4, rgba, 1);
+      ImageWriter writer(path, o.size, o.size, raster.imagery ? 4 : spec.channels,
+                         raster.imagery ? ImageWriter::Sample::kUInt8 : ImageWriter::Sample::kFloat32);
+      std::future<void> writing;
+      for (int y0 = 0, band = 0; y0 < o.size; y0 += band_rows, ++band) {
+        const int y1 = std::min(o.size, y0 + band_rows);
+        FaceGrid grid = FaceGrid::WholeFace(face, o.size);
+        grid.t0 = y0 * grid.step;
+        grid.height = y1 - y0;
+        std::vector<float>& values = bands[band % 2];
+        Resample(*raster.source, body, mapping, grid, ro, values.data());
+        if (writing.valid()) writing.get();
+        writing = std::async(std::launch::async, [&, y0, y1, band] {
+          const std::vector<float>& v = bands[band % 2];
+          const std::size_t n = static_cast<std::size_t>(o.size) * (y1 - y0) * spec.channels;
+          if (raster.imagery) {
+            const std::vector<std::uint8_t> rgba =
+                EncodeRgba8(std::span<const float>(v.data(), n), spec.channels, spec.srgb);
+            writer.WriteRows(y0, y1, rgba.data());
           } else {
-            WriteTiff8(path, o.size, o.size, 4, rgba);
+            writer.WriteRows(y0, y1, v.data());
           }
-        } else {
-          WriteFloatTiff(path, o.size, o.size, spec.channels, v);
-        }
-      });
+        });
+      }
+      writing.get();
+      writer.Commit();
     }
-    writing.get();
     const double seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (terminal) std::fprintf(stderr, "\r");

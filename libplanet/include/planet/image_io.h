@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -38,6 +39,30 @@ void WriteTiff8(const std::string& path, int width, int height, int channels,
 /// `compression` (0..9), atomically. Throws std::runtime_error on failure.
 void WritePng8(const std::string& path, int width, int height, int channels,
                std::span<const std::uint8_t> pixels, int compression = 6);
+
+/// Writes an image row band by row band (so that no whole image need be in
+/// memory), to a temporary file that Commit() renames into place; destroyed
+/// without Commit(), it removes the temporary file.
+class ImageWriter {
+ public:
+  enum class Sample { kUInt8, kFloat32 };
+  /// Starts `path` (format from its extension: .tif, .png) of width x height
+  /// pixels, `channels` channels of `sample`. Throws std::runtime_error.
+  ImageWriter(const std::string& path, int width, int height, int channels, Sample sample);
+  ~ImageWriter();
+  ImageWriter(const ImageWriter&) = delete;
+  ImageWriter& operator=(const ImageWriter&) = delete;
+
+  /// Writes rows [y0, y1) from `data` (interleaved, rows top to bottom);
+  /// bands must come in order. Throws std::runtime_error.
+  void WriteRows(int y0, int y1, const void* data);
+  /// Finishes the file and renames it into place. Throws std::runtime_error.
+  void Commit();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 /// Writes `bytes` to `path` atomically. Throws std::runtime_error on failure.
 void WriteFileAtomically(const std::string& path, std::span<const std::uint8_t> bytes);

@@ -108,16 +108,83 @@ struct RasterOpenOptions {
   std::function<void(const std::string&)> warn;
 };
 
-/// One decoded block of a raster: float32 samples, channel-interleaved,
-/// `width` x `height` pixels from (x0, y0). Values are raw * scale + offset;
-/// imagery is normalised to [0, 1] (colour in linear light when sRGB) with
-/// colour premultiplied by alpha. A pixel whose raw value equals the nodata
-/// value holds NaN in every channel.
+/// One block of a raster's pixels as stored in the cache: the file's own
+/// samples (float64 is narrowed to float32 on read), channel-interleaved,
+/// `width` x `height` pixels from (x0, y0). RasterSource::Decode turns a
+/// pixel into values; keeping the file's type keeps 8-bit imagery at a
+/// quarter of the memory float would take.
 struct RasterBlock {
   int x0 = 0, y0 = 0, width = 0, height = 0, channels = 0;
-  std::vector<float> values;
-  const float* Pixel(int x, int y) const {
-    return values.data() + (static_cast<std::size_t>(y - y0) * width + (x - x0)) * channels;
+  SampleType type = SampleType::kUInt8;  ///< never kFloat64
+  std::vector<unsigned char> data;
+  std::size_t sample_size() const { return type == SampleType::kUInt8 ? 1 : type == SampleType::kFloat32 ? 4 : 2; }
+  /// The bytes of pixel (x, y), in raster pixel coordinates.
+  const unsigned char* PixelBytes(int x, int y) const {
+    return data.data() +
+           (static_cast<std::size_t>(y - y0) * width + (x - x0)) * channels * sample_size();
+  }
+};
+
+/// Turns stored pixels into values (see RasterSource::Decode). A small value
+/// type, valid while its RasterSource lives; inline for the sampling loops.
+struct PixelDecoder {
+  const float* lut = nullptr;        ///< 8/16-bit: raw code -> value (NaN: no data)
+  const float* alpha_lut = nullptr;  ///< 8/16-bit: raw code -> alpha value
+  int channels = 1;
+  bool alpha = false;
+  bool multi_nodata = false;         ///< multi-channel nodata: all channels must match
+  bool float_nodata = false;         ///< float32 file with a nodata value
+  double nodata = 0;
+  float nodata_f = 0;
+  float scale = 1, offset = 0;
+
+  /// Decodes pixel (x, y) of `block` into out[0..channels); false for no data.
+  bool Decode(const RasterBlock& block, int x, int y, float* out) const {
+    const unsigned char* p = block.PixelBytes(x, y);
+    const int nc = channels;
+    bool valid = true;
+    switch (block.type) {
+      case SampleType::kUInt8: {
+        bool all = multi_nodata;
+        for (int c = 0; c < nc; ++c) {
+          out[c] = (alpha && c == nc - 1) ? alpha_lut[p[c]] : lut[p[c]];
+          all = all && p[c] == nodata;
+        }
+        valid = !all;
+        break;
+      }
+      case SampleType::kUInt16:
+      case SampleType::kInt16: {
+        bool all = multi_nodata;
+        for (int c = 0; c < nc; ++c) {
+          std::uint16_t code;
+          __builtin_memcpy(&code, p + 2 * c, 2);
+          out[c] = (alpha && c == nc - 1) ? alpha_lut[code] : lut[code];
+          const double raw = block.type == SampleType::kInt16 ? double(static_cast<std::int16_t>(code))
+                                                              : double(code);
+          all = all && raw == nodata;
+        }
+        valid = !all;
+        break;
+      }
+      default: {
+        bool match = float_nodata;
+        for (int c = 0; c < nc; ++c) {
+          float r;
+          __builtin_memcpy(&r, p + 4 * c, 4);
+          match = match && r == nodata_f;
+          out[c] = r * scale + offset;
+        }
+        valid = !match;
+        break;
+      }
+    }
+    for (int c = 0; c < nc; ++c) valid = valid && out[c] - out[c] == 0;  // finite
+    if (!valid) return false;
+    if (alpha) {
+      for (int c = 0; c < nc - 1; ++c) out[c] *= out[nc - 1];
+    }
+    return true;
   }
 };
 
@@ -142,12 +209,28 @@ class RasterSource {
 
   const RasterSpec& spec() const { return spec_; }
 
-  /// Side length of the square blocks the cache holds, pixels.
+  /// Side length of the square blocks the cache holds, pixels: a power of
+  /// two (256, or the file's tile size where that is a larger one).
   int block_size() const { return block_size_; }
 
   /// The block holding pixel (x, y) (0 <= x < width, 0 <= y < height),
-  /// decoded on first use. Throws InputError when the file cannot be read.
+  /// read on first use. Throws InputError when the file cannot be read.
   std::shared_ptr<const RasterBlock> Block(int x, int y) const;
+
+  /// The values of pixel (x, y) of `block` into out[0..channels): raw * scale
+  /// + offset; imagery normalised to [0, 1] (colour in linear light when
+  /// sRGB) with colour premultiplied by alpha. Returns false (and NaNs) where
+  /// the pixel is no data: its samples equal the nodata value, or a value is
+  /// not finite.
+  bool Decode(const RasterBlock& block, int x, int y, float* out) const {
+    return decoder_.Decode(block, x, y, out);
+  }
+
+  /// The decoder Decode uses, for tight loops.
+  const PixelDecoder& decoder() const { return decoder_; }
+
+  /// Decode of pixel (x, y) through Block(): for tests and one-off reads.
+  std::vector<float> PixelValues(int x, int y) const;
 
   RasterCacheStats cache_stats() const;
 
@@ -156,6 +239,7 @@ class RasterSource {
   struct Impl;
   std::unique_ptr<Impl> impl_;
   RasterSpec spec_;
+  PixelDecoder decoder_;
   int block_size_ = 256;
 };
 
