@@ -116,38 +116,51 @@ Vec3 DirectionAt(const Mapping& mapping, Face face, double up, double vp) {
   return FaceUVToDirectionUnnormalized(face, s.u, s.v);
 }
 
-// The smallest (sign = +1) or largest (sign = -1) excess along the tile's
-// boundary, sign included: sampled, then refined by golden-section search
-// around each sampled local minimum.
-double BoundaryExtreme(const Search& s, const TileKey& tile, double sign) {
+// Whether sign * excess comes down to kTolerance somewhere on the tile's
+// boundary (sign = +1: the boundary meets the region; sign = -1: it leaves
+// the region). Each edge is sampled; the bracket around a sampled local
+// minimum is refined by golden-section search unless the excess there cannot
+// reach the tolerance: it changes by at most kLipschitz degrees per degree
+// moved (1 for a cap; about pi for a rectangle, from the cos(lat) scaling of
+// longitude), and the curve between samples is at most kCurveFactor times
+// longer than the angle between them.
+bool BoundaryReaches(const Search& s, const TileKey& tile, double sign) {
   constexpr int kSamples = 16;
   constexpr int kIterations = 40;
+  constexpr double kLipschitz = 4;
+  constexpr double kCurveFactor = 1.5;
   const TileUVBounds b = GetTileUVBounds(tile);
   const UV<double> corners[5] = {{b.u_min, b.v_max}, {b.u_max, b.v_max}, {b.u_max, b.v_min},
                                  {b.u_min, b.v_min}, {b.u_min, b.v_max}};
-  double best = INFINITY;
   for (int e = 0; e < 4; ++e) {
     const UV<double> p0 = corners[e], p1 = corners[e + 1];
-    auto f = [&](double t) {
-      const double up = p0.u + t * (p1.u - p0.u), vp = p0.v + t * (p1.v - p0.v);
-      return sign * s.region.Excess(DirectionAt(s.mapping, tile.face(), up, vp));
+    auto direction = [&](double t) {
+      return DirectionAt(s.mapping, tile.face(), p0.u + t * (p1.u - p0.u),
+                         p0.v + t * (p1.v - p0.v));
     };
+    auto f = [&](double t) { return sign * s.region.Excess(direction(t)); };
     double values[kSamples + 1];
+    Vec3 points[kSamples + 1];
     for (int i = 0; i <= kSamples; ++i) {
-      values[i] = f(static_cast<double>(i) / kSamples);
-      best = std::min(best, values[i]);
+      points[i] = direction(static_cast<double>(i) / kSamples);
+      values[i] = sign * s.region.Excess(points[i]);
+      if (values[i] <= kTolerance) return true;
     }
-    if (best <= -kTolerance) return best;
     for (int i = 0; i <= kSamples; ++i) {
       const bool local_min = (i == 0 || values[i] <= values[i - 1]) &&
                              (i == kSamples || values[i] <= values[i + 1]);
       if (!local_min) continue;
-      double lo = std::max(0, i - 1) / double(kSamples);
-      double hi = std::min(kSamples, i + 1) / double(kSamples);
+      const int lo_i = std::max(0, i - 1), hi_i = std::min(kSamples, i + 1);
+      const double reach =
+          kLipschitz * kCurveFactor *
+          std::max(AngleDegrees(points[lo_i], points[i]), AngleDegrees(points[i], points[hi_i]));
+      if (values[i] - reach > kTolerance) continue;
+      double lo = lo_i / double(kSamples), hi = hi_i / double(kSamples);
       constexpr double kPhi = 0.6180339887498949;
       double x1 = hi - kPhi * (hi - lo), x2 = lo + kPhi * (hi - lo);
       double f1 = f(x1), f2 = f(x2);
       for (int it = 0; it < kIterations; ++it) {
+        if (std::min(f1, f2) <= kTolerance) return true;
         if (f1 <= f2) {
           hi = x2; x2 = x1; f2 = f1;
           x1 = hi - kPhi * (hi - lo); f1 = f(x1);
@@ -156,10 +169,10 @@ double BoundaryExtreme(const Search& s, const TileKey& tile, double sign) {
           x2 = lo + kPhi * (hi - lo); f2 = f(x2);
         }
       }
-      best = std::min({best, f1, f2});
+      if (std::min(f1, f2) <= kTolerance) return true;
     }
   }
-  return best;
+  return false;
 }
 
 bool ContainsDirection(const Search& s, const TileKey& tile, const Vec3& d) {
@@ -169,14 +182,14 @@ bool ContainsDirection(const Search& s, const TileKey& tile, const Vec3& d) {
 }
 
 bool Meets(const Search& s, const TileKey& tile) {
-  return ContainsDirection(s, tile, s.region.InteriorPoint()) ||
-         BoundaryExtreme(s, tile, 1) <= kTolerance;
+  return ContainsDirection(s, tile, s.region.InteriorPoint()) || BoundaryReaches(s, tile, 1);
 }
 
 // Whether the tile lies inside the region: its boundary does, and no
 // component of the complement lies inside it.
 bool Inside(const Search& s, const TileKey& tile) {
-  if (-BoundaryExtreme(s, tile, -1) > -kTolerance) return false;
+  // -excess <= kTolerance somewhere: the boundary leaves the region.
+  if (BoundaryReaches(s, tile, -1)) return false;
   for (const Vec3& p : s.region.ComplementPoints()) {
     if (ContainsDirection(s, tile, p)) return false;
   }
