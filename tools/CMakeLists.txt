@@ -4,6 +4,7 @@ add_executable(planet-tile
   planet-tile/cli_util.cc
   planet-tile/cmd_analyze.cc
   planet-tile/cmd_map.cc
+  planet-tile/cmd_query.cc
 )
 target_link_libraries(planet-tile PRIVATE planet::planet planet_warnings
   CLI11::CLI11 nlohmann_json::nlohmann_json)

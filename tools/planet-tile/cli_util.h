@@ -23,6 +23,7 @@ using Runner = std::function<int()>;
 /// Each subcommand adds itself to `app` and sets `run` when it is chosen.
 void AddAnalyzeCommand(CLI::App& app, Runner& run);
 void AddMapCommand(CLI::App& app, Runner& run);
+void AddQueryCommand(CLI::App& app, Runner& run);
 
 /// Adds --method NAME and --param C to `cmd`, storing into the references.
 void AddMappingOptions(CLI::App& cmd, std::string& method, std::optional<double>& param);

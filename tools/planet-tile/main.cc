@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
   planet::cli::Runner run;
   planet::cli::AddAnalyzeCommand(app, run);
   planet::cli::AddMapCommand(app, run);
+  planet::cli::AddQueryCommand(app, run);
 
   try {
     app.parse(argc, argv);
