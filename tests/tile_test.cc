@@ -96,6 +96,23 @@ TEST(EdgeRule, PointsOnCubeEdgesAndCornersGoToTheLowestFace) {
   EXPECT_EQ(DirectionToFace({1, -1, -1}), 0);  // corner 0, 3, 5
 }
 
+TEST(EdgeRule, BranchFreeFaceUVMatchesTheFaceSwitch) {
+  std::mt19937_64 rng(3);
+  std::uniform_int_distribution<int> small(-2, 2);
+  std::normal_distribution<double> normal;
+  for (int i = 0; i < 20000; ++i) {
+    // Small integers give every tie (edges, corners, signed zeros).
+    const Vec3 d = i % 2 ? Vec3{double(small(rng)), double(small(rng)), double(small(rng))}
+                         : Vec3{normal(rng), normal(rng), normal(rng)};
+    if (d.x == 0 && d.y == 0 && d.z == 0) continue;
+    const FaceUV<double> a = DirectionToFaceUV(d);
+    const FaceUV<double> b = DirectionToFaceUV(DirectionToFace(d), d);
+    EXPECT_EQ(a.face, b.face);
+    EXPECT_EQ(a.u, b.u);
+    EXPECT_EQ(a.v, b.v);
+  }
+}
+
 TEST(EdgeRule, LatLonOnEdgesAndTheTilesTheyGoTo) {
   const Body sphere = Body::Sphere();
   for (const Mapping& m : EveryMapping()) {

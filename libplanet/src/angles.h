@@ -12,27 +12,32 @@ struct SinCos {
   double sin, cos;
 };
 
-// sin and cos of x degrees (|x| < 2^31 * 90). The reduction to r in
-// [-45, 45] is exact (r = x - 90 q is representable: |r| <= |x| and both are
-// multiples of ulp(x) <= 1), so multiples of 90 give exact 0 and +-1, and
-// +-45 gives sin = +-cos.
+// sin and cos of x degrees, |x| <= 2^40 (callers wrap longitudes first).
+// The reduction to r in [-45, 45] is exact (r = x - 90 q is representable:
+// |r| <= |x| and both are multiples of ulp(x) <= 1), so multiples of 90 give
+// exact 0 and +-1, and +-45 gives sin = +-cos. Branch-free but for the
+// (predictable) 45-degree test: this sits on the hot path of LocateTile.
 inline SinCos SinCosDegrees(double x) {
-  const double q = std::nearbyint(x * (1.0 / 90.0));
+  // Round x / 90 to the nearest integer without a libm call: adding and
+  // subtracting 1.5 * 2^52 rounds to an integer (ties to even).
+  constexpr double kRound = 6755399441055744.0;
+  const double q = (x * (1.0 / 90.0) + kRound) - kRound;
   const double r = x - 90.0 * q;
-  double s, c;
+  double sc[2];
   if (std::fabs(r) == 45.0) {
-    c = std::numbers::sqrt2 / 2;
-    s = std::copysign(c, r);
+    sc[1] = std::numbers::sqrt2 / 2;
+    sc[0] = std::copysign(sc[1], r);
   } else {
-    s = std::sin(r * kDegree);
-    c = std::cos(r * kDegree);
+    sc[0] = std::sin(r * kDegree);
+    sc[1] = std::cos(r * kDegree);
   }
-  switch (static_cast<long long>(q) & 3) {
-    case 0: return {s, c};
-    case 1: return {c, -s};
-    case 2: return {-s, -c};
-    default: return {-c, s};
-  }
+  // Rotate by q quarter turns: odd q swaps sin and cos; sin changes sign for
+  // q = 2, 3 (mod 4), cos for q = 1, 2 (mod 4).
+  const unsigned k = static_cast<unsigned>(static_cast<long long>(q)) & 3u;
+  const double s = sc[k & 1u], c = sc[(k & 1u) ^ 1u];
+  const double sin_sign = 1.0 - 2.0 * static_cast<double>(k >> 1);
+  const double cos_sign = 1.0 - 2.0 * static_cast<double>(((k + 1u) >> 1) & 1u);
+  return {sin_sign * s, cos_sign * c};
 }
 
 // atan2 in degrees, in [-180, 180].

@@ -134,7 +134,7 @@ double Body::SurfaceArea() const { return geodesy_->ellipsoid.Area(); }
 
 Vec3 Body::GeodeticToDirection(double lat, double lon) const {
   const detail::SinCos p = detail::SinCosDegrees(lat);
-  const detail::SinCos l = detail::SinCosDegrees(lon);
+  const detail::SinCos l = detail::SinCosDegrees(WrapLongitude(lon));
   // The surface point is (N cos(lat) cos(lon), N cos(lat) sin(lon),
   // N (b/a)^2 sin(lat)); N drops out on normalising.
   const double z = axis_ratio2_ * p.sin;
@@ -152,11 +152,13 @@ LatLon Body::DirectionToGeodetic(const Vec3& d) const {
 }
 
 double Body::GeodeticToGeocentricLatitude(double lat) const {
+  if (!(std::fabs(lat) <= 90)) return lat;  // out of range or NaN: unspecified
   const detail::SinCos p = detail::SinCosDegrees(lat);
   return detail::Atan2Degrees(axis_ratio2_ * p.sin, p.cos);
 }
 
 double Body::GeocentricToGeodeticLatitude(double lat) const {
+  if (!(std::fabs(lat) <= 90)) return lat;  // out of range or NaN: unspecified
   const detail::SinCos p = detail::SinCosDegrees(lat);
   return detail::Atan2Degrees(p.sin, axis_ratio2_ * p.cos);
 }

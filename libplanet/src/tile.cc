@@ -58,23 +58,6 @@ constexpr HilbertTables kHilbert = MakeHilbertTables();
 
 constexpr int kMaxLevel = TileKey::kMaxLevel;
 
-// The level-30 id of the leaf at (x, y) in [0, 2^30)^2 of `face`; every face
-// starts in orientation 0. The top lookup sees x, y < 4 (two leading zero
-// levels, which swap the orientation twice and leave it unchanged).
-inline std::uint64_t LeafId(Face face, std::uint32_t x, std::uint32_t y) {
-  std::uint64_t n = static_cast<std::uint64_t>(face) << (2 * kMaxLevel);
-  int bits = 0;
-  constexpr std::uint32_t kMask = (1u << kLookupBits) - 1;
-  for (int k = 7; k >= 0; --k) {
-    bits += static_cast<int>((x >> (k * kLookupBits)) & kMask) << (kLookupBits + 2);
-    bits += static_cast<int>((y >> (k * kLookupBits)) & kMask) << 2;
-    bits = kHilbert.xy_to_pos[bits];
-    n |= static_cast<std::uint64_t>(bits >> 2) << (k * 2 * kLookupBits);
-    bits &= kSwap | kInvert;
-  }
-  return n * 2 + 1;
-}
-
 inline std::uint64_t LowestBitForLevel(int level) {
   return std::uint64_t{1} << (2 * (kMaxLevel - level));
 }
@@ -176,10 +159,25 @@ TileKey TileKey::FromId(std::uint64_t id) {
 }
 
 std::uint64_t TileKey::id() const {
-  const int shift = kMaxLevel - level_;
-  const std::uint64_t leaf = LeafId(face_, x_ << shift, y_ << shift);
-  const std::uint64_t lsb = LowestBitForLevel(level_);
-  return (leaf & (~lsb + 1)) | lsb;
+  // The Hilbert position of (x, y) at this level, 4 levels per lookup: pad
+  // the coordinates to a multiple of 4 levels, then drop the padding's
+  // position bits (a position's prefix does not depend on deeper levels).
+  const int levels = (level_ + kLookupBits - 1) & ~(kLookupBits - 1);
+  const int pad = levels - level_;
+  const std::uint32_t x = x_ << pad, y = y_ << pad;
+  std::uint64_t pos = 0;
+  int bits = 0;  // orientation; every face starts in orientation 0
+  constexpr std::uint32_t kMask = (1u << kLookupBits) - 1;
+  for (int k = levels / kLookupBits - 1; k >= 0; --k) {
+    bits += static_cast<int>((x >> (k * kLookupBits)) & kMask) << (kLookupBits + 2);
+    bits += static_cast<int>((y >> (k * kLookupBits)) & kMask) << 2;
+    bits = kHilbert.xy_to_pos[bits];
+    pos = (pos << (2 * kLookupBits)) | static_cast<std::uint64_t>(bits >> 2);
+    bits &= kSwap | kInvert;
+  }
+  pos >>= 2 * pad;
+  return (static_cast<std::uint64_t>(face_) << (2 * kMaxLevel + 1)) |
+         (pos << (2 * (kMaxLevel - level_) + 1)) | LowestBitForLevel(level_);
 }
 
 std::uint64_t TileKey::id_range_min() const { return id() - (LowestBitForLevel(level_) - 1); }
@@ -345,13 +343,14 @@ LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping,
 
 TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level) {
   CheckLevel(level);
-  const double n = static_cast<double>(std::uint32_t{1} << level);
-  const double last = n - 1;
-  // floor(s 2^L), with s = 1 (and any rounding past the face) clamped.
-  const double x = std::clamp(std::floor(UToS(adjusted.u) * n), 0.0, last);
-  const double y = std::clamp(std::floor(VToT(adjusted.v) * n), 0.0, last);
-  return TileKey(TileKey::Unchecked{}, adjusted.face, level, static_cast<std::uint32_t>(x),
-                 static_cast<std::uint32_t>(y));
+  const std::uint32_t last = (std::uint32_t{1} << level) - 1;
+  const double n = static_cast<double>(last) + 1.0;
+  // floor(s 2^L), with s = 1 (and any rounding past the face) clamped; the
+  // product is >= 0 after the clamp, so truncation is the floor.
+  const auto x = static_cast<std::uint32_t>(std::max(UToS(adjusted.u) * n, 0.0));
+  const auto y = static_cast<std::uint32_t>(std::max(VToT(adjusted.v) * n, 0.0));
+  return TileKey(TileKey::Unchecked{}, adjusted.face, level, std::min(x, last),
+                 std::min(y, last));
 }
 
 namespace {
@@ -362,7 +361,7 @@ namespace {
 inline FaceUV<double> LocateAdjusted(const Body& body, const Mapping& mapping, double lat,
                                      double lon) {
   const detail::SinCos p = detail::SinCosDegrees(lat);
-  const detail::SinCos l = detail::SinCosDegrees(lon);
+  const detail::SinCos l = detail::SinCosDegrees(WrapLongitude(lon));
   const Vec3 d{p.cos * l.cos, p.cos * l.sin, body.axis_ratio_squared() * p.sin};
   const FaceUV<double> s = DirectionToFaceUV(d);
   const UV<double> a = detail::Forward<double>(

@@ -160,9 +160,22 @@ inline FaceUV<double> DirectionToFaceUV(Face face, const Vec3& d) {
   }
 }
 
-/// Face and standard (u, v) of a non-zero direction, by the edge rule.
+/// Face and standard (u, v) of a non-zero direction, by the edge rule: the
+/// same result, bit for bit, as DirectionToFaceUV(DirectionToFace(d), d),
+/// computed without branches (face numbers make it table lookups), as the
+/// hot path of a query wants.
 inline FaceUV<double> DirectionToFaceUV(const Vec3& d) {
-  return DirectionToFaceUV(DirectionToFace(d), d);
+  const double c[3] = {d.x, d.y, d.z};
+  const double ax = std::fabs(d.x), ay = std::fabs(d.y), az = std::fabs(d.z);
+  const int axis = ((ax >= ay) & (ax >= az)) ? 0 : (ay >= az ? 1 : 2);
+  const Face face = 2 * axis + (c[axis] < 0);
+  // Per face: the component and sign that give u and v (see the switch above).
+  static constexpr int kU[kFaceCount] = {1, 1, 0, 0, 1, 1};
+  static constexpr int kV[kFaceCount] = {2, 2, 2, 2, 0, 0};
+  static constexpr double kSignU[kFaceCount] = {1, 1, -1, -1, 1, -1};
+  static constexpr double kSignV[kFaceCount] = {1, -1, 1, -1, -1, -1};
+  const double n = c[axis];
+  return {face, kSignU[face] * c[kU[face]] / n, kSignV[face] * c[kV[face]] / n};
 }
 
 /// The (not normalised) direction normal + u u_axis + v v_axis of a
