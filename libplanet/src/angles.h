@@ -12,6 +12,21 @@ struct SinCos {
   double sin, cos;
 };
 
+// sin and cos of x radians for |x| <= pi/4, within 1 ulp of libm: the
+// Taylor series to degree 15 (sin) and 16 (cos), whose truncation error
+// there is below 1e-16, evaluated by Estrin's scheme for a short dependency
+// chain. Exact at 0.
+inline SinCos SinCosReduced(double x) {
+  const double z = x * x, z2 = z * z, z4 = z2 * z2;
+  const double ps = (-1.0 / 6 + z * (1.0 / 120)) + z2 * (-1.0 / 5040 + z * (1.0 / 362880)) +
+                    z4 * ((-1.0 / 39916800 + z * (1.0 / 6227020800)) +
+                          z2 * (-1.0 / 1307674368000));
+  const double pc = (1.0 / 24 + z * (-1.0 / 720)) + z2 * (1.0 / 40320 + z * (-1.0 / 3628800)) +
+                    z4 * ((1.0 / 479001600 + z * (-1.0 / 87178291200)) +
+                          z2 * (1.0 / 20922789888000));
+  return {x + x * z * ps, 1.0 - 0.5 * z + z2 * pc};
+}
+
 // sin and cos of x degrees, |x| <= 2^40 (callers wrap longitudes first).
 // The reduction to r in [-45, 45] is exact (r = x - 90 q is representable:
 // |r| <= |x| and both are multiples of ulp(x) <= 1), so multiples of 90 give
@@ -28,8 +43,9 @@ inline SinCos SinCosDegrees(double x) {
     sc[1] = std::numbers::sqrt2 / 2;
     sc[0] = std::copysign(sc[1], r);
   } else {
-    sc[0] = std::sin(r * kDegree);
-    sc[1] = std::cos(r * kDegree);
+    const SinCos p = SinCosReduced(r * kDegree);
+    sc[0] = p.sin;
+    sc[1] = p.cos;
   }
   // Rotate by q quarter turns: odd q swaps sin and cos; sin changes sign for
   // q = 2, 3 (mod 4), cos for q = 1, 2 (mod 4).

@@ -75,18 +75,18 @@ std::string DefaultName(double a, double b) {
 
 }  // namespace
 
-Body::Body(double a, double b, std::string name)
+Body::Body(double a, double b, std::string name, double flattening)
     : a_(a),
       b_(b),
       axis_ratio2_((b / a) * (b / a)),
       name_(std::move(name)),
-      geodesy_(std::make_shared<const Geodesy>(a, (a - b) / a)) {}
+      geodesy_(std::make_shared<const Geodesy>(a, flattening)) {}
 
-Body::Body() : Body(kWgs84A, kWgs84A * (1 - kWgs84F), "wgs84") {
-  // Keep GeographicLib's own flattening for WGS84 rather than one recomputed
-  // from b, so that its results match other WGS84 software bit for bit.
-  geodesy_ = std::make_shared<const Geodesy>(kWgs84A, kWgs84F);
-}
+Body::Body(double a, double b, std::string name) : Body(a, b, std::move(name), (a - b) / a) {}
+
+// GeographicLib gets WGS84's defining flattening rather than one recomputed
+// from b, so that its results match other WGS84 software bit for bit.
+Body::Body() : Body(kWgs84A, kWgs84A * (1 - kWgs84F), "wgs84", kWgs84F) {}
 
 Body Body::Sphere(double radius) {
   CheckRadius(radius, "radius", "sphere: ");

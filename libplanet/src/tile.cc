@@ -15,8 +15,8 @@ namespace planet {
 namespace {
 
 // ---------------------------------------------------------------------------
-// Hilbert curve tables, as S2 builds them: 4 levels (4 bits of x and of y,
-// 8 bits of curve position) per lookup. An orientation is a combination of
+// Hilbert curve decoding table, as S2 builds it: 4 levels (8 bits of curve
+// position -> 4 bits of x and of y) per lookup. An orientation is a combination of
 // kSwap (exchange x and y) and kInvert (reflect both).
 
 constexpr int kSwap = 1;
@@ -28,8 +28,6 @@ constexpr int kPosToXY[4][4] = {{0, 1, 3, 2}, {0, 2, 3, 1}, {3, 2, 0, 1}, {3, 1,
 constexpr int kPosToOrientation[4] = {kSwap, 0, 0, kInvert | kSwap};
 
 struct HilbertTables {
-  // (x4 << 6 | y4 << 2 | orientation) -> (pos8 << 2 | orientation after)
-  std::uint16_t xy_to_pos[1 << (2 * kLookupBits + 2)];
   // (pos8 << 2 | orientation) -> (x4 << 6 | y4 << 2 | orientation after)
   std::uint16_t pos_to_xy[1 << (2 * kLookupBits + 2)];
 };
@@ -47,7 +45,6 @@ constexpr HilbertTables MakeHilbertTables() {
         orientation ^= kPosToOrientation[index];
       }
       const int xy = (x << kLookupBits) | y;
-      t.xy_to_pos[(xy << 2) | start] = static_cast<std::uint16_t>((pos << 2) | orientation);
       t.pos_to_xy[(pos << 2) | start] = static_cast<std::uint16_t>((xy << 2) | orientation);
     }
   }
@@ -57,6 +54,44 @@ constexpr HilbertTables MakeHilbertTables() {
 constexpr HilbertTables kHilbert = MakeHilbertTables();
 
 constexpr int kMaxLevel = TileKey::kMaxLevel;
+
+// Spreads the low 32 bits of v to the even bits of the result.
+inline std::uint64_t SpreadBits(std::uint64_t v) {
+  v &= 0xFFFFFFFFull;
+  v = (v | (v << 16)) & 0x0000FFFF0000FFFFull;
+  v = (v | (v << 8)) & 0x00FF00FF00FF00FFull;
+  v = (v | (v << 4)) & 0x0F0F0F0F0F0F0F0Full;
+  v = (v | (v << 2)) & 0x3333333333333333ull;
+  v = (v | (v << 1)) & 0x5555555555555555ull;
+  return v;
+}
+
+// The position (64 bits) of cell (x, y), x, y < 2^32, along the same Hilbert
+// curve as the tables above (orientation 0 at the top), without the tables'
+// chain of dependent lookups: the curve's state machine is composed over all
+// levels at once by a parallel prefix scan (5 rounds of bit operations on
+// the per-level transforms A, B, C, D), the method of "2D Hilbert curves in
+// O(1)" (rawrunprotected, 2016), here for 32-bit coordinates. FromId (table
+// based) inverts it exactly; the tests check both against each other.
+inline std::uint64_t HilbertPosition32(std::uint64_t x, std::uint64_t y) {
+  constexpr std::uint64_t kAll = 0xFFFFFFFFull;
+  std::uint64_t a = x ^ y, b = kAll ^ a, c = kAll ^ (x | y), d = x & (y ^ kAll);
+  std::uint64_t ta = a | (b >> 1);
+  std::uint64_t tb = (a >> 1) ^ a;
+  std::uint64_t tc = ((c >> 1) ^ (b & (d >> 1))) ^ c;
+  std::uint64_t td = ((a & (c >> 1)) ^ (d >> 1)) ^ d;
+  for (int step = 2; step <= 16; step *= 2) {
+    a = ta, b = tb, c = tc, d = td;
+    ta = (a & (a >> step)) ^ (b & (b >> step));
+    tb = (a & (b >> step)) ^ (b & ((a ^ b) >> step));
+    tc ^= (a & (c >> step)) ^ (b & (d >> step));
+    td ^= (b & (c >> step)) ^ ((a ^ b) & (d >> step));
+  }
+  const std::uint64_t p = tc ^ (tc >> 1), q = td ^ (td >> 1);
+  const std::uint64_t low = (x ^ y) & kAll;
+  const std::uint64_t high = (q | (kAll ^ (low | p))) & kAll;
+  return (SpreadBits(high) << 1) | SpreadBits(low);
+}
 
 inline std::uint64_t LowestBitForLevel(int level) {
   return std::uint64_t{1} << (2 * (kMaxLevel - level));
@@ -159,29 +194,19 @@ TileKey TileKey::FromId(std::uint64_t id) {
 }
 
 std::uint64_t TileKey::id() const {
-  // The Hilbert position of (x, y) at this level, 4 levels per lookup: pad
-  // the coordinates to a multiple of 4 levels, then drop the padding's
-  // position bits (a position's prefix does not depend on deeper levels).
-  const int levels = (level_ + kLookupBits - 1) & ~(kLookupBits - 1);
-  const int pad = levels - level_;
-  const std::uint32_t x = x_ << pad, y = y_ << pad;
-  std::uint64_t pos = 0;
-  int bits = 0;  // orientation; every face starts in orientation 0
-  constexpr std::uint32_t kMask = (1u << kLookupBits) - 1;
-  for (int k = levels / kLookupBits - 1; k >= 0; --k) {
-    bits += static_cast<int>((x >> (k * kLookupBits)) & kMask) << (kLookupBits + 2);
-    bits += static_cast<int>((y >> (k * kLookupBits)) & kMask) << 2;
-    bits = kHilbert.xy_to_pos[bits];
-    pos = (pos << (2 * kLookupBits)) | static_cast<std::uint64_t>(bits >> 2);
-    bits &= kSwap | kInvert;
-  }
-  pos >>= 2 * pad;
-  return (static_cast<std::uint64_t>(face_) << (2 * kMaxLevel + 1)) |
-         (pos << (2 * (kMaxLevel - level_) + 1)) | LowestBitForLevel(level_);
+  if (level() == 0) return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) |
+                          LowestBitForLevel(0);
+  // Hilbert position of (x, y) on the 2^32 grid, keeping its top 2L bits.
+  const int shift = 32 - level();
+  const std::uint64_t pos =
+      HilbertPosition32(std::uint64_t{x_} << shift, std::uint64_t{y_} << shift) >>
+      (64 - 2 * level());
+  return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) |
+         (pos << (2 * (kMaxLevel - level()) + 1)) | LowestBitForLevel(level());
 }
 
-std::uint64_t TileKey::id_range_min() const { return id() - (LowestBitForLevel(level_) - 1); }
-std::uint64_t TileKey::id_range_max() const { return id() + (LowestBitForLevel(level_) - 1); }
+std::uint64_t TileKey::id_range_min() const { return id() - (LowestBitForLevel(level()) - 1); }
+std::uint64_t TileKey::id_range_max() const { return id() + (LowestBitForLevel(level()) - 1); }
 
 TileKey TileKey::Parse(std::string_view text) {
   const std::string quoted = "tile key '" + std::string(text) + "'";
@@ -211,27 +236,27 @@ TileKey TileKey::Parse(std::string_view text) {
 }
 
 std::string TileKey::ToString() const {
-  return std::to_string(face_) + "/" + std::to_string(level_) + "/" + std::to_string(x_) +
+  return std::to_string(face()) + "/" + std::to_string(level()) + "/" + std::to_string(x_) +
          "/" + std::to_string(y_);
 }
 
 TileKey TileKey::parent() const {
-  if (level_ == 0) throw std::logic_error("TileKey " + ToString() + " at level 0 has no parent");
-  return TileKey(Unchecked{}, face_, level_ - 1, x_ >> 1, y_ >> 1);
+  if (level() == 0) throw std::logic_error("TileKey " + ToString() + " at level 0 has no parent");
+  return TileKey(Unchecked{}, face(), level() - 1, x_ >> 1, y_ >> 1);
 }
 
-TileKey TileKey::parent(int level) const {
-  if (level < 0 || level > level_) {
+TileKey TileKey::parent(int ancestor_level) const {
+  if (ancestor_level < 0 || ancestor_level > level()) {
     throw std::invalid_argument("TileKey " + ToString() + ": ancestor level " +
-                                std::to_string(level) + " is out of range 0.." +
-                                std::to_string(level_));
+                                std::to_string(ancestor_level) + " is out of range 0.." +
+                                std::to_string(level()));
   }
-  const int shift = level_ - level;
-  return TileKey(Unchecked{}, face_, level, x_ >> shift, y_ >> shift);
+  const int shift = level() - ancestor_level;
+  return TileKey(Unchecked{}, face(), ancestor_level, x_ >> shift, y_ >> shift);
 }
 
 TileKey TileKey::child(int k) const {
-  if (level_ == kMaxLevel) {
+  if (level() == kMaxLevel) {
     throw std::logic_error("TileKey " + ToString() + " at the deepest level has no children");
   }
   if (k < 0 || k > 3) {
@@ -239,7 +264,7 @@ TileKey TileKey::child(int k) const {
   }
   // As S2CellId::child: the children's ids are spaced by the child level's
   // lowest bit times 2 around the parent's id.
-  const std::uint64_t new_lsb = LowestBitForLevel(level_) >> 2;
+  const std::uint64_t new_lsb = LowestBitForLevel(level()) >> 2;
   return FromId(id() + (static_cast<std::uint64_t>(2 * k + 1) - 4) * new_lsb);
 }
 
@@ -248,8 +273,8 @@ std::array<TileKey, 4> TileKey::children() const {
 }
 
 bool TileKey::Contains(const TileKey& other) const {
-  if (other.face_ != face_ || other.level_ < level_) return false;
-  const int shift = other.level_ - level_;
+  if (other.face() != face() || other.level() < level()) return false;
+  const int shift = other.level() - level();
   return (other.x_ >> shift) == x_ && (other.y_ >> shift) == y_;
 }
 
@@ -258,17 +283,17 @@ bool TileKey::Contains(const TileKey& other) const {
 // integers), and a step to the next tile moves U or V by 2. A step past the
 // face edge is folded over the cube edge onto the adjacent face.
 std::optional<TileKey> TileKey::Step(int dx, int dy) const {
-  const std::int64_t n = std::int64_t{1} << level_;
+  const std::int64_t n = std::int64_t{1} << level();
   const std::int64_t u = 2 * static_cast<std::int64_t>(x_) + 1 - n + 2 * dx;
   const std::int64_t v = n - 2 * static_cast<std::int64_t>(y_) - 1 - 2 * dy;
   const bool out_u = u > n || u < -n;
   const bool out_v = v > n || v < -n;
   if (!out_u && !out_v) {
-    return TileKey(Unchecked{}, face_, level_, static_cast<std::uint32_t>(x_ + dx),
+    return TileKey(Unchecked{}, face(), level(), static_cast<std::uint32_t>(x_ + dx),
                    static_cast<std::uint32_t>(y_ + dy));
   }
   if (out_u && out_v) return std::nullopt;  // past a cube corner
-  const IFrame f = GetIFrame(face_);
+  const IFrame f = GetIFrame(face());
   IVec p = n * f.normal + u * f.u_axis + v * f.v_axis;
   // Past the edge by k = 1 along `axis`: back to the edge, then down the
   // adjacent face (whose normal is `axis`) by the same k.
@@ -281,7 +306,7 @@ std::optional<TileKey> TileKey::Step(int dx, int dy) const {
   }
   const IFrame h = GetIFrame(g);
   const std::int64_t u2 = Dot(p, h.u_axis), v2 = Dot(p, h.v_axis);
-  return TileKey(Unchecked{}, g, level_, static_cast<std::uint32_t>((u2 + n - 1) / 2),
+  return TileKey(Unchecked{}, g, level(), static_cast<std::uint32_t>((u2 + n - 1) / 2),
                  static_cast<std::uint32_t>((n - 1 - v2) / 2));
 }
 
@@ -341,16 +366,32 @@ LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping,
   return body.DirectionToGeodetic(FaceUVToDirectionUnnormalized(adjusted.face, s.u, s.v));
 }
 
-TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level) {
-  CheckLevel(level);
+namespace detail {
+struct TileKeyFactory {
+  static TileKey Make(Face face, int level, std::uint32_t x, std::uint32_t y) {
+    return TileKey(TileKey::Unchecked{}, face, level, x, y);
+  }
+};
+}  // namespace detail
+
+namespace {
+
+// Steps 5 -> 7 for a checked level.
+inline TileKey FaceUVToTileUnchecked(Face face, double u, double v, int level) {
   const std::uint32_t last = (std::uint32_t{1} << level) - 1;
   const double n = static_cast<double>(last) + 1.0;
   // floor(s 2^L), with s = 1 (and any rounding past the face) clamped; the
   // product is >= 0 after the clamp, so truncation is the floor.
-  const auto x = static_cast<std::uint32_t>(std::max(UToS(adjusted.u) * n, 0.0));
-  const auto y = static_cast<std::uint32_t>(std::max(VToT(adjusted.v) * n, 0.0));
-  return TileKey(TileKey::Unchecked{}, adjusted.face, level, std::min(x, last),
-                 std::min(y, last));
+  const auto x = static_cast<std::uint32_t>(std::max(UToS(u) * n, 0.0));
+  const auto y = static_cast<std::uint32_t>(std::max(VToT(v) * n, 0.0));
+  return detail::TileKeyFactory::Make(face, level, std::min(x, last), std::min(y, last));
+}
+
+}  // namespace
+
+TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level) {
+  CheckLevel(level);
+  return FaceUVToTileUnchecked(adjusted.face, adjusted.u, adjusted.v, level);
 }
 
 namespace {
@@ -374,7 +415,9 @@ inline FaceUV<double> LocateAdjusted(const Body& body, const Mapping& mapping, d
 TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon,
                    int level) {
   CheckLatLon(lat, lon);
-  return FaceUVToTile(LocateAdjusted(body, mapping, lat, lon), level);
+  CheckLevel(level);
+  const FaceUV<double> a = LocateAdjusted(body, mapping, lat, lon);
+  return FaceUVToTileUnchecked(a.face, a.u, a.v, level);
 }
 
 PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, double lon,

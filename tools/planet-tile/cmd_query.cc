@@ -209,23 +209,31 @@ void AddQueryCommand(CLI::App& app, Runner& run) {
       "F/L/X/Y): corners, centre, area, parent, children and neighbours. Corners are "
       "listed top-left, top-right, bottom-right, bottom-left in image terms, each as "
       "lat lon degrees.");
-  cmd->add_option("--lat", opts->lat, "Geodetic latitude, degrees, in [-90, 90]");
-  cmd->add_option("--lon", opts->lon, "Longitude, degrees (any finite value, wrapped)");
+  cmd->add_option("--lat", opts->lat, "Geodetic latitude, degrees, in [-90, 90]")
+      ->type_name("DEGREES");
+  cmd->add_option("--lon", opts->lon, "Longitude, degrees (any finite value, wrapped)")
+      ->type_name("DEGREES");
   cmd->add_option("--level", opts->level,
-                  "Tile level, 0.." + std::to_string(TileKey::kMaxLevel));
-  cmd->add_option("--tile", opts->tile, "A tile key F/L/X/Y (face/level/x/y)");
+                  "Tile level, 0.." + std::to_string(TileKey::kMaxLevel))
+      ->type_name("L");
+  cmd->add_option("--tile", opts->tile, "A tile key F/L/X/Y (face/level/x/y)")
+      ->type_name("F/L/X/Y");
   AddMappingOptions(*cmd, opts->method, opts->param);
   cmd->add_option("--body", opts->body,
                   "Body: wgs84, sphere, moon, mars, sphere:R or a,b (radii in metres)")
+      ->type_name("BODY")
       ->capture_default_str();
   cmd->add_option("--tile-size", opts->tile_size, "Interior pixels per tile side, N")
+      ->type_name("N")
       ->capture_default_str();
   cmd->add_option("--border", opts->border, "Border pixels on each side, B")
+      ->type_name("B")
       ->capture_default_str();
   cmd->add_flag("--json", opts->json,
                 "Print JSON: face, level, x, y, key, id (a number) and id_hex (a string, "
                 "exact in JavaScript), corners, center, area_m2, parent, children, "
-                "neighbors (null at a cube corner), and for a place query and pixel");
+                "neighbors (null at a cube corner); for a place also query, pixel, tile_size "
+                "and border");
   cmd->callback([&run, opts] { run = [opts] { return RunQuery(*opts); }; });
 }
 

@@ -123,6 +123,7 @@ class Body {
  private:
   struct Geodesy;  // GeographicLib objects, in body.cc
   Body(double a, double b, std::string name);
+  Body(double a, double b, std::string name, double flattening);
 
   double a_, b_;
   double axis_ratio2_;  // (b / a)^2

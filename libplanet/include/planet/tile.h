@@ -65,6 +65,10 @@ enum class TileCorner : std::uint8_t {
   kBottomLeft,
 };
 
+namespace detail {
+struct TileKeyFactory;  // builds checked keys on the library's hot paths
+}  // namespace detail
+
 /// A tile: (face, level, x, y). Small value type (12 bytes), ordered by id.
 class TileKey {
  public:
@@ -91,14 +95,16 @@ class TileKey {
   /// The text form `F/L/X/Y`.
   std::string ToString() const;
 
-  Face face() const { return face_; }
-  int level() const { return level_; }
+  /// Cube face, 0..5 (coords.h).
+  Face face() const { return static_cast<Face>(face_level_ & 0xFF); }
+  /// Level, 0..kMaxLevel: the face is split into 2^level x 2^level tiles.
+  int level() const { return static_cast<int>(face_level_ >> 8); }
   /// Column, 0 = left; in [0, 2^level).
   std::uint32_t x() const { return x_; }
   /// Row, 0 = top; in [0, 2^level).
   std::uint32_t y() const { return y_; }
   /// Tiles per face side at this level, 2^level.
-  std::uint32_t tiles_per_side() const { return std::uint32_t{1} << level_; }
+  std::uint32_t tiles_per_side() const { return std::uint32_t{1} << level(); }
 
   /// The 64-bit id (layout in the header comment).
   std::uint64_t id() const;
@@ -108,9 +114,9 @@ class TileKey {
 
   /// The tile one level up. Throws std::logic_error at level 0.
   TileKey parent() const;
-  /// The ancestor (or self) at `level` in [0, this->level()]; throws
+  /// The ancestor (or self) at `ancestor_level` in [0, level()]; throws
   /// std::invalid_argument otherwise.
-  TileKey parent(int level) const;
+  TileKey parent(int ancestor_level) const;
   /// Child k in 0..3, in Hilbert (id) order. Throws std::logic_error at
   /// kMaxLevel, std::invalid_argument for k outside 0..3.
   TileKey child(int k) const;
@@ -138,13 +144,15 @@ class TileKey {
  private:
   struct Unchecked {};
   constexpr TileKey(Unchecked, Face face, int level, std::uint32_t x, std::uint32_t y)
-      : x_(x), y_(y), face_(static_cast<std::uint8_t>(face)),
-        level_(static_cast<std::uint8_t>(level)) {}
-  friend TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level);
+      : x_(x), y_(y),
+        face_level_(static_cast<std::uint32_t>(face) | static_cast<std::uint32_t>(level) << 8) {}
+  friend struct detail::TileKeyFactory;
   std::optional<TileKey> Step(int dx, int dy) const;
 
   std::uint32_t x_ = 0, y_ = 0;
-  std::uint8_t face_ = 0, level_ = 0;
+  // face | level << 8: one word, so that a key is built and returned in
+  // registers (byte fields cost a store-forwarding stall on every return).
+  std::uint32_t face_level_ = 0;
 };
 
 // ---------------------------------------------------------------------------
