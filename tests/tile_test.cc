@@ -165,6 +165,22 @@ TEST(Chain, LatLonRoundTripsEveryMappingEverywhere) {
           }
         }
       }
+      // Random places, and places within 1e-7 degrees of cube edges and
+      // corners (lon = 45 + 90 k, lat = +-35.26 there).
+      std::mt19937_64 rng(11);
+      std::uniform_real_distribution<double> unit(-1, 1);
+      for (int i = 0; i < 4000; ++i) {
+        double lat = std::asin(unit(rng)) * 180 / kPi, lon = 180 * unit(rng);
+        if (i % 2) {
+          lon = 45 + 90 * std::floor(2 * unit(rng)) + 1e-7 * unit(rng);
+          const LatLon corner = body.DirectionToGeodetic({1, 1, 1});
+          lat = (i % 4 == 1 ? corner.lat : -corner.lat) + 1e-7 * unit(rng);
+        }
+        const LatLon g = FaceUVToLatLon(body, m, LatLonToFaceUV(body, m, lat, lon));
+        double dlon = std::fabs(g.lon - WrapLongitude(lon));
+        dlon = std::min(dlon, 360 - dlon);
+        worst = std::max({worst, std::fabs(g.lat - lat), dlon});
+      }
       EXPECT_LE(worst, 1e-9) << m.ToString() << " on " << body.ToString();
     }
   }
