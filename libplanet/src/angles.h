@@ -1,7 +1,9 @@
 // Degree trigonometry with exact argument reduction. Private to the library.
 #pragma once
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numbers>
 
 namespace planet::detail {
@@ -27,7 +29,8 @@ inline SinCos SinCosReduced(double x) {
   return {x + x * z * ps, 1.0 - 0.5 * z + z2 * pc};
 }
 
-// sin and cos of x degrees, |x| <= 2^40 (callers wrap longitudes first).
+// sin and cos of x degrees, exact reduction for |x| <= 2^40 (callers wrap
+// longitudes first; beyond that the result is unspecified but defined).
 // The reduction to r in [-45, 45] is exact (r = x - 90 q is representable:
 // |r| <= |x| and both are multiples of ulp(x) <= 1), so multiples of 90 give
 // exact 0 and +-1, and +-45 gives sin = +-cos. Branch-free but for the
@@ -35,8 +38,11 @@ inline SinCos SinCosReduced(double x) {
 inline SinCos SinCosDegrees(double x) {
   // Round x / 90 to the nearest integer without a libm call: adding and
   // subtracting 1.5 * 2^52 rounds to an integer (ties to even).
+  // The low bits of the shifted value are q (mod 2^32): no conversion to an
+  // integer type, so no undefined behaviour whatever x is.
   constexpr double kRound = 6755399441055744.0;
-  const double q = (x * (1.0 / 90.0) + kRound) - kRound;
+  const double shifted = x * (1.0 / 90.0) + kRound;
+  const double q = shifted - kRound;
   const double r = x - 90.0 * q;
   double sc[2];
   if (std::fabs(r) == 45.0) {
@@ -49,7 +55,7 @@ inline SinCos SinCosDegrees(double x) {
   }
   // Rotate by q quarter turns: odd q swaps sin and cos; sin changes sign for
   // q = 2, 3 (mod 4), cos for q = 1, 2 (mod 4).
-  const unsigned k = static_cast<unsigned>(static_cast<long long>(q)) & 3u;
+  const unsigned k = static_cast<unsigned>(std::bit_cast<std::uint64_t>(shifted)) & 3u;
   const double s = sc[k & 1u], c = sc[(k & 1u) ^ 1u];
   const double sin_sign = 1.0 - 2.0 * static_cast<double>(k >> 1);
   const double cos_sign = 1.0 - 2.0 * static_cast<double>(((k + 1u) >> 1) & 1u);
