@@ -223,10 +223,11 @@ void AddQueryCommand(CLI::App& app, Runner& run) {
                   "Body: wgs84, sphere, moon, mars, sphere:R or a,b (radii in metres)")
       ->type_name("BODY")
       ->capture_default_str();
-  cmd->add_option("--tile-size", opts->tile_size, "Interior pixels per tile side, N")
+  cmd->add_option("--tile-size", opts->tile_size,
+                  "Interior pixels per tile side, N (place queries)")
       ->type_name("N")
       ->capture_default_str();
-  cmd->add_option("--border", opts->border, "Border pixels on each side, B")
+  cmd->add_option("--border", opts->border, "Border pixels on each side, B (place queries)")
       ->type_name("B")
       ->capture_default_str();
   cmd->add_flag("--json", opts->json,
