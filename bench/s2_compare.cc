@@ -1,10 +1,9 @@
 // S2's lat/lng -> cell id at a level, for comparison with LocateTile
 // (tile_bench.cc). S2 lives in this translation unit alone: its headers can
 // clash with others included before them.
+#include <benchmark/benchmark.h>
 #include <s2/s2cell_id.h>
 #include <s2/s2latlng.h>
-
-#include <benchmark/benchmark.h>
 
 #include "bench_points.h"
 

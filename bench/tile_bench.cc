@@ -53,8 +53,9 @@ void RegisterAll() {
     const Mapping m(info.method);
     for (const auto& [body_name, body] :
          {std::pair<std::string, Body>{"sphere", Body::Sphere()}, {"wgs84", Body()}}) {
-      benchmark::RegisterBenchmark(("LocateTile.id/" + std::string(info.name) + "/" + body_name).c_str(),
-                                   BM_LocateTileId, m, body)
+      benchmark::RegisterBenchmark(
+          ("LocateTile.id/" + std::string(info.name) + "/" + body_name).c_str(), BM_LocateTileId, m,
+          body)
           ->Arg(12)
           ->Arg(24);
     }

@@ -4,7 +4,6 @@
 
 #include <GeographicLib/Ellipsoid.hpp>
 #include <GeographicLib/Geocentric.hpp>
-
 #include <cmath>
 #include <numbers>
 #include <stdexcept>

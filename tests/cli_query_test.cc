@@ -94,8 +94,8 @@ TEST(CliQuery, BadInputIsAUsageError) {
 }
 
 TEST(CliQuery, KnownPlaceAsJson) {
-  const Result r = RunPlanetTile(
-      {"query", "--lat", "46.55", "--lon", "7.98", "--level", "12", "--json"});
+  const Result r =
+      RunPlanetTile({"query", "--lat", "46.55", "--lon", "7.98", "--level", "12", "--json"});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.err, "");
   const nlohmann::json j = nlohmann::json::parse(r.out);
@@ -142,20 +142,19 @@ TEST(CliQuery, KnownPlaceAsJson) {
 }
 
 TEST(CliQuery, TileAsJsonAndText) {
-  Result r = RunPlanetTile({"query", "--tile", "0/1/1/0", "--json", "--method", "qsc",
-                            "--body", "sphere"});
+  Result r = RunPlanetTile(
+      {"query", "--tile", "0/1/1/0", "--json", "--method", "qsc", "--body", "sphere"});
   ASSERT_EQ(r.status, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["key"], "0/1/1/0");
   EXPECT_EQ(j["parent"], "0/0/0/0");
   // In Hilbert order: this last quarter of the face's curve ends at the
   // face's top-right tile.
-  EXPECT_EQ(j["children"],
-            nlohmann::json::array({"0/2/3/1", "0/2/2/1", "0/2/2/0", "0/2/3/0"}));
+  EXPECT_EQ(j["children"], nlohmann::json::array({"0/2/3/1", "0/2/2/1", "0/2/2/0", "0/2/3/0"}));
   // QSC is equal-area: a level-1 tile is 1/24 of the sphere.
   const double r_earth = 6371008.8;
-  EXPECT_NEAR(j["area_m2"].get<double>() / (4 * 3.141592653589793 * r_earth * r_earth / 24),
-              1, 1e-10);
+  EXPECT_NEAR(j["area_m2"].get<double>() / (4 * 3.141592653589793 * r_earth * r_earth / 24), 1,
+              1e-10);
   // The top-right corner is the cube corner of faces 0, 2, 4.
   EXPECT_TRUE(j["neighbors"]["top_right"].is_null());
   EXPECT_EQ(j["neighbors"]["right"], "2/1/0/0");

@@ -18,8 +18,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180;
 
 double AngleDegrees(const Vec3& a, const Vec3& b) {
-  const double cx = a.y * b.z - a.z * b.y, cy = a.z * b.x - a.x * b.z,
-               cz = a.x * b.y - a.y * b.x;
+  const double cx = a.y * b.z - a.z * b.y, cy = a.z * b.x - a.x * b.z, cz = a.x * b.y - a.y * b.x;
   return std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), a.x * b.x + a.y * b.y + a.z * b.z) /
          kDeg;
 }
@@ -47,10 +46,9 @@ struct Region {
 
 double DistanceTo(const Body& body, const Region& r, const Vec3& d) {
   if (r.is_cap) {
-    return std::max(
-        0.0,
-        AngleDegrees(d, body.GeodeticToDirection(r.cap.center.lat, r.cap.center.lon)) -
-            r.cap.radius);
+    return std::max(0.0,
+                    AngleDegrees(d, body.GeodeticToDirection(r.cap.center.lat, r.cap.center.lon)) -
+                        r.cap.radius);
   }
   return RectDistance(r.rect, body.DirectionToGeodetic(d));
 }
@@ -93,8 +91,7 @@ std::vector<TileKey> Cover(const Body& body, const Mapping& m, const Region& r, 
                   : TilesCoveringRect(body, m, r.rect, level);
 }
 
-void CheckCovering(const Body& body, const Mapping& m, const Region& r, int level,
-                   unsigned seed) {
+void CheckCovering(const Body& body, const Mapping& m, const Region& r, int level, unsigned seed) {
   const std::vector<TileKey> tiles = Cover(body, m, r, level);
   ASSERT_FALSE(tiles.empty());
   EXPECT_TRUE(std::is_sorted(tiles.begin(), tiles.end()));
@@ -122,7 +119,8 @@ void CheckCovering(const Body& body, const Mapping& m, const Region& r, int leve
     };
     double best = LocateTile(body, m, centre.lat, centre.lon, level) == t ? 0 : INFINITY;
     for (int j = 0; j <= kGrid && best > 0; ++j) {
-      for (int i = 0; i <= kGrid; ++i) best = std::min(best, at(double(i) / kGrid, double(j) / kGrid));
+      for (int i = 0; i <= kGrid; ++i)
+        best = std::min(best, at(double(i) / kGrid, double(j) / kGrid));
     }
     for (int i = 0; i <= kEdge && best > 0; ++i) {
       const double f = double(i) / kEdge;
@@ -140,9 +138,8 @@ std::vector<Mapping> SomeMappings() {
 TEST(TilesCovering, CapsAreCoveredTightly) {
   const Body body;
   const std::vector<SphericalCap> caps = {
-      {{46.55, 7.98}, 2},       {{90, 0}, 5},         {{-90, 0}, 12},
-      {{0, 180}, 3},            {{35.26, 45}, 4},     {{-35.26, -135}, 1.5},
-      {{10, 44.9}, 0.7},        {{60, -100}, 25}};
+      {{46.55, 7.98}, 2}, {{90, 0}, 5},          {{-90, 0}, 12},    {{0, 180}, 3},
+      {{35.26, 45}, 4},   {{-35.26, -135}, 1.5}, {{10, 44.9}, 0.7}, {{60, -100}, 25}};
   int seed = 0;
   for (const Mapping& m : SomeMappings()) {
     for (const SphericalCap& c : caps) {
@@ -156,9 +153,8 @@ TEST(TilesCovering, CapsAreCoveredTightly) {
 TEST(TilesCovering, RectanglesAreCoveredTightly) {
   const Body body = Body::Mars();
   const std::vector<LatLonRect> rects = {
-      {45, 48, 5, 10},         {80, 90, -180, 180},   {-90, -70, 20, 120},
-      {-5, 5, 170, -170},      {30, 40, -180, 180},   {-10, 60, 40, 50},
-      {35, 36, 44, 46}};
+      {45, 48, 5, 10},     {80, 90, -180, 180}, {-90, -70, 20, 120}, {-5, 5, 170, -170},
+      {30, 40, -180, 180}, {-10, 60, 40, 50},   {35, 36, 44, 46}};
   int seed = 100;
   for (const Mapping& m : SomeMappings()) {
     for (const LatLonRect& r : rects) {
@@ -179,8 +175,7 @@ TEST(TilesCovering, WholeSphereAndSmallRegions) {
   const TileKey t(2, 10, 345, 678);
   const LatLon c = TileCenter(body, m, t);
   EXPECT_EQ(TilesCoveringCap(body, m, {c, 1e-4}, 10), std::vector<TileKey>{t});
-  EXPECT_EQ(TilesCoveringRect(body, m, {c.lat, c.lat, c.lon, c.lon}, 10),
-            std::vector<TileKey>{t});
+  EXPECT_EQ(TilesCoveringRect(body, m, {c.lat, c.lat, c.lon, c.lon}, 10), std::vector<TileKey>{t});
   // A cap around a cube corner meets the three tiles there.
   const LatLon corner = body.DirectionToGeodetic({1, 1, 1});
   EXPECT_EQ(TilesCoveringCap(body, m, {corner, 1e-3}, 4).size(), 3u);

@@ -42,9 +42,12 @@ std::vector<TileKey> SampleTiles(int level, int count, unsigned seed) {
   for (int i = 0; i < count; ++i) {
     auto coord = [&] {
       switch (rng() % 4) {
-        case 0: return std::uint64_t{0};
-        case 1: return n - 1;
-        default: return rng() % n;
+        case 0:
+          return std::uint64_t{0};
+        case 1:
+          return n - 1;
+        default:
+          return rng() % n;
       }
     };
     out.emplace_back(static_cast<Face>(rng() % 6), level, static_cast<std::uint32_t>(coord()),
@@ -193,8 +196,7 @@ TEST(Chain, RejectsBadLatitudesAndLevels) {
             "latitude 90.5 is outside [-90, 90] degrees");
   EXPECT_EQ(ErrorOf([&] { LocateTile(body, m, NAN, 0, 3); }),
             "latitude nan is outside [-90, 90] degrees");
-  EXPECT_EQ(ErrorOf([&] { LocateTile(body, m, 0, INFINITY, 3); }),
-            "longitude inf is not finite");
+  EXPECT_EQ(ErrorOf([&] { LocateTile(body, m, 0, INFINITY, 3); }), "longitude inf is not finite");
   EXPECT_EQ(ErrorOf([&] { LocateTile(body, m, 0, 0, 31); }), "level 31 is out of range 0..30");
   EXPECT_EQ(ErrorOf([&] { LocateTile(body, m, 0, 0, -1); }), "level -1 is out of range 0..30");
   EXPECT_EQ(LocateTile(body, m, 12, 1e6, 9), LocateTile(body, m, 12, WrapLongitude(1e6), 9));
@@ -254,8 +256,8 @@ TEST(TileKey, ValidatesAndParses) {
   EXPECT_EQ(ErrorOf([] { TileKey::Parse("3/12/4000"); }),
             "malformed tile key '3/12/4000': expected F/L/X/Y (face/level/x/y, non-negative "
             "integers)");
-  for (const char* bad : {"", "a/b/c/d", "1/2/3/4/5", "1/2/-1/0", "1/2/ 1/0", "+1/2/1/0",
-                          "1//1/0", "1/2/1/0/", "99999999999999999999/0/0/0"}) {
+  for (const char* bad : {"", "a/b/c/d", "1/2/3/4/5", "1/2/-1/0", "1/2/ 1/0", "+1/2/1/0", "1//1/0",
+                          "1/2/1/0/", "99999999999999999999/0/0/0"}) {
     EXPECT_EQ(ErrorOf([&] { TileKey::Parse(bad); }),
               "malformed tile key '" + std::string(bad) +
                   "': expected F/L/X/Y (face/level/x/y, non-negative integers)");
@@ -268,8 +270,7 @@ TEST(TileKey, ValidatesAndParses) {
             "tile key '0/2/4/0': x 4 is out of range 0..3 at level 2");
   EXPECT_EQ(ErrorOf([] { TileKey::Parse("0/2/0/9"); }),
             "tile key '0/2/0/9': y 9 is out of range 0..3 at level 2");
-  EXPECT_EQ(ErrorOf([] { TileKey(0, 1, 0, 2); }),
-            "TileKey: y 2 is out of range 0..1 at level 1");
+  EXPECT_EQ(ErrorOf([] { TileKey(0, 1, 0, 2); }), "TileKey: y 2 is out of range 0..1 at level 1");
   EXPECT_EQ(ErrorOf([] { TileKey(-1, 1, 0, 0); }), "TileKey: face -1 is out of range 0..5");
   EXPECT_EQ(TileKey::Parse("5/30/1073741823/0"), TileKey(5, 30, (1u << 30) - 1, 0));
 }
@@ -386,8 +387,7 @@ TEST(TileKey, IdsFollowAHilbertCurve) {
 // --- Neighbours -------------------------------------------------------------
 
 void CheckNeighbours(const TileKey& t, const Mapping& m) {
-  const TileEdge edges[4] = {TileEdge::kLeft, TileEdge::kRight, TileEdge::kTop,
-                             TileEdge::kBottom};
+  const TileEdge edges[4] = {TileEdge::kLeft, TileEdge::kRight, TileEdge::kTop, TileEdge::kBottom};
   for (TileEdge e : edges) {
     const TileKey n = t.EdgeNeighbor(e);
     EXPECT_EQ(n.level(), t.level());
@@ -410,16 +410,16 @@ void CheckNeighbours(const TileKey& t, const Mapping& m) {
     EXPECT_EQ(SharedCorners(t, *n, m), 1) << t.ToString() << " / " << n->ToString();
     const Vec3 c = TileCornerDirections(t, m)[i];
     const auto nc = TileCornerDirections(*n, m);
-    EXPECT_TRUE(std::any_of(nc.begin(), nc.end(), [&](const Vec3& q) { return Distance(c, q) < 1e-12; }));
+    EXPECT_TRUE(
+        std::any_of(nc.begin(), nc.end(), [&](const Vec3& q) { return Distance(c, q) < 1e-12; }));
     bool found = false;
     for (TileCorner k : corners) found = found || n->CornerNeighbor(k) == t;
     EXPECT_TRUE(found) << t.ToString() << " -> " << n->ToString();
   }
   const std::uint32_t last = t.tiles_per_side() - 1;
-  const int cube_corners = t.level() == 0 ? 4
-                           : ((t.x() == 0 || t.x() == last) && (t.y() == 0 || t.y() == last))
-                               ? 1
-                               : 0;
+  const int cube_corners = t.level() == 0                                                     ? 4
+                           : ((t.x() == 0 || t.x() == last) && (t.y() == 0 || t.y() == last)) ? 1
+                                                                                              : 0;
   EXPECT_EQ(missing, cube_corners) << t.ToString();
   EXPECT_EQ(t.AllNeighbors().size(), t.level() == 0 ? 4u : 8u - cube_corners);
 }
@@ -483,8 +483,7 @@ TEST(TileArea, MatchesClosedFormsOnTheSphere) {
       const TileUVBounds b = GetTileUVBounds(t);
       const double exact = GnomonicSolidAngle(b.u_min, b.u_max, b.v_min, b.v_max);
       // The closed form loses ~1e-16 absolute to cancellation.
-      EXPECT_NEAR(TileArea(unit, gnomonic, t) / exact, 1, 1e-12 + 1e-15 / exact)
-          << t.ToString();
+      EXPECT_NEAR(TileArea(unit, gnomonic, t) / exact, 1, 1e-12 + 1e-15 / exact) << t.ToString();
       // QSC is equal-area.
       const double equal = 4 * kPi / (6 * std::pow(4.0, level));
       EXPECT_NEAR(TileArea(unit, qsc, t) / equal, 1, 1e-10) << t.ToString();
@@ -500,10 +499,18 @@ TEST(TileArea, AgreesWithGeodesicPolygonOnWgs84) {
     std::vector<LatLon> ring;
     const TileUVBounds b = GetTileUVBounds(t);
     const int k = 64;
-    for (int i = 0; i < k; ++i) ring.push_back(FaceUVToLatLon(body, gnomonic, {t.face(), b.u_min + (b.u_max - b.u_min) * i / k, b.v_max}));
-    for (int i = 0; i < k; ++i) ring.push_back(FaceUVToLatLon(body, gnomonic, {t.face(), b.u_max, b.v_max - (b.v_max - b.v_min) * i / k}));
-    for (int i = 0; i < k; ++i) ring.push_back(FaceUVToLatLon(body, gnomonic, {t.face(), b.u_max - (b.u_max - b.u_min) * i / k, b.v_min}));
-    for (int i = 0; i < k; ++i) ring.push_back(FaceUVToLatLon(body, gnomonic, {t.face(), b.u_min, b.v_min + (b.v_max - b.v_min) * i / k}));
+    for (int i = 0; i < k; ++i)
+      ring.push_back(FaceUVToLatLon(body, gnomonic,
+                                    {t.face(), b.u_min + (b.u_max - b.u_min) * i / k, b.v_max}));
+    for (int i = 0; i < k; ++i)
+      ring.push_back(FaceUVToLatLon(body, gnomonic,
+                                    {t.face(), b.u_max, b.v_max - (b.v_max - b.v_min) * i / k}));
+    for (int i = 0; i < k; ++i)
+      ring.push_back(FaceUVToLatLon(body, gnomonic,
+                                    {t.face(), b.u_max - (b.u_max - b.u_min) * i / k, b.v_min}));
+    for (int i = 0; i < k; ++i)
+      ring.push_back(FaceUVToLatLon(body, gnomonic,
+                                    {t.face(), b.u_min, b.v_min + (b.v_max - b.v_min) * i / k}));
     const double polygon = body.GeodesicPolygonArea(ring);
     EXPECT_NEAR(TileArea(body, gnomonic, t) / polygon, 1, 1e-6) << t.ToString();
   }
@@ -522,9 +529,13 @@ TEST(TileArea, TilesOfEveryLevelCoverTheBodyOnce) {
     for (MappingMethod method : {MappingMethod::kGnomonic, MappingMethod::kQsc,
                                  MappingMethod::kAlgebraic, MappingMethod::kNowell}) {
       const Mapping m(method);
-      double sum = 0;
-      for (const TileKey& t : AllTiles(6)) sum += TileArea(body, m, t);
-      EXPECT_NEAR(sum / body.SurfaceArea(), 1, 1e-10) << m.ToString();
+      const bool main_methods = method == MappingMethod::kGnomonic || method == MappingMethod::kQsc;
+      const int deepest = main_methods ? 6 : 5;
+      for (int level = 4; level <= deepest; ++level) {
+        double sum = 0;
+        for (const TileKey& t : AllTiles(level)) sum += TileArea(body, m, t);
+        EXPECT_NEAR(sum / body.SurfaceArea(), 1, 1e-10) << m.ToString() << " level " << level;
+      }
     }
   }
 }
@@ -546,8 +557,8 @@ TEST(TileGeometry, CornersAreInImageOrder) {
   const Mapping m;
   // An equatorial tile of face 0: top-left is north-west.
   const auto c = TileCorners(body, m, TileKey(0, 3, 4, 3));
-  EXPECT_GT(c[0].lat, c[3].lat);      // top above bottom
-  EXPECT_LT(c[0].lon, c[1].lon);      // left west of right
+  EXPECT_GT(c[0].lat, c[3].lat);  // top above bottom
+  EXPECT_LT(c[0].lon, c[1].lon);  // left west of right
   EXPECT_NEAR(c[0].lon, c[3].lon, 1e-12);
   EXPECT_NEAR(c[1].lon, c[2].lon, 1e-12);
   EXPECT_NEAR(c[3].lat, 0, 1e-12);

@@ -4,7 +4,6 @@
 #include <GeographicLib/Geocentric.hpp>
 #include <GeographicLib/Geodesic.hpp>
 #include <GeographicLib/PolygonArea.hpp>
-
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
@@ -60,8 +59,8 @@ void CheckAxes(double a, double b, const std::string& context) {
                                 " m (only oblate bodies, b <= a, are supported)");
   }
   if (b < Body::kMinAxisRatio * a) {
-    throw std::invalid_argument(context + "b / a = " + ShortestDigits(b / a) +
-                                " is below " + ShortestDigits(Body::kMinAxisRatio) +
+    throw std::invalid_argument(context + "b / a = " + ShortestDigits(b / a) + " is below " +
+                                ShortestDigits(Body::kMinAxisRatio) +
                                 " (flattening above 0.2 is not supported)");
   }
 }
@@ -120,14 +119,14 @@ Body Body::Parse(std::string_view text) {
   if (comma != std::string_view::npos) {
     double a = 0, b = 0;
     if (!ParseNumber(text.substr(0, comma), a) || !ParseNumber(text.substr(comma + 1), b)) {
-      throw std::invalid_argument(quoted +
-                                  "expected 'a,b' with a, b the equatorial and polar radii in metres");
+      throw std::invalid_argument(
+          quoted + "expected 'a,b' with a, b the equatorial and polar radii in metres");
     }
     CheckAxes(a, b, quoted);
     return Body(a, b, DefaultName(a, b));
   }
-  throw std::invalid_argument(quoted +
-                              "expected wgs84, sphere, moon, mars, sphere:R or a,b (radii in metres)");
+  throw std::invalid_argument(
+      quoted + "expected wgs84, sphere, moon, mars, sphere:R or a,b (radii in metres)");
 }
 
 double Body::SurfaceArea() const { return geodesy_->ellipsoid.Area(); }

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <bit>
 #include <charconv>
-#include <numbers>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "angles.h"
@@ -102,12 +102,11 @@ std::string ValidationError(Face face, int level, std::uint64_t x, std::uint64_t
     return "face " + std::to_string(face) + " is out of range 0..5";
   }
   if (level < 0 || level > kMaxLevel) {
-    return "level " + std::to_string(level) + " is out of range 0.." +
-           std::to_string(kMaxLevel);
+    return "level " + std::to_string(level) + " is out of range 0.." + std::to_string(kMaxLevel);
   }
   const std::uint64_t n = std::uint64_t{1} << level;
-  const std::string range = " is out of range 0.." + std::to_string(n - 1) +
-                            " at level " + std::to_string(level);
+  const std::string range =
+      " is out of range 0.." + std::to_string(n - 1) + " at level " + std::to_string(level);
   if (x >= n) return "x " + std::to_string(x) + range;
   if (y >= n) return "y " + std::to_string(y) + range;
   return {};
@@ -124,8 +123,7 @@ void CheckLatLon(double lat, double lon) {
   if (!std::isfinite(lat) || lat < -90.0 || lat > 90.0) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.17g", lat);
-    throw std::invalid_argument(std::string("latitude ") + buf +
-                                " is outside [-90, 90] degrees");
+    throw std::invalid_argument(std::string("latitude ") + buf + " is outside [-90, 90] degrees");
   }
   if (!std::isfinite(lon)) {
     char buf[64];
@@ -166,8 +164,7 @@ TileKey::TileKey(Face face, int level, std::uint32_t x, std::uint32_t y) {
 
 bool TileKey::IsValidId(std::uint64_t id) {
   // A face in 0..5 and a sentinel bit at an even position.
-  return (id >> (2 * kMaxLevel + 1)) < kFaceCount &&
-         (id & (~id + 1) & 0x1555555555555555ULL) != 0;
+  return (id >> (2 * kMaxLevel + 1)) < kFaceCount && (id & (~id + 1) & 0x1555555555555555ULL) != 0;
 }
 
 TileKey TileKey::FromId(std::uint64_t id) {
@@ -185,8 +182,7 @@ TileKey TileKey::FromId(std::uint64_t id) {
             << 2;
     bits = kHilbert.pos_to_xy[bits];
     x += static_cast<std::uint32_t>(bits >> (kLookupBits + 2)) << (k * kLookupBits);
-    y += static_cast<std::uint32_t>((bits >> 2) & ((1 << kLookupBits) - 1))
-         << (k * kLookupBits);
+    y += static_cast<std::uint32_t>((bits >> 2) & ((1 << kLookupBits) - 1)) << (k * kLookupBits);
     bits &= kSwap | kInvert;
   }
   const int shift = kMaxLevel - level;
@@ -194,8 +190,8 @@ TileKey TileKey::FromId(std::uint64_t id) {
 }
 
 std::uint64_t TileKey::id() const {
-  if (level() == 0) return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) |
-                          LowestBitForLevel(0);
+  if (level() == 0)
+    return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) | LowestBitForLevel(0);
   // Hilbert position of (x, y) on the 2^32 grid, keeping its top 2L bits.
   const int shift = 32 - level();
   const std::uint64_t pos =
@@ -216,9 +212,9 @@ TileKey TileKey::Parse(std::string_view text) {
     const std::size_t end = i < 3 ? text.find('/', begin) : text.size();
     const std::string_view field =
         end == std::string_view::npos ? std::string_view() : text.substr(begin, end - begin);
-    const bool digits = !field.empty() && field.size() <= 19 &&
-                        std::all_of(field.begin(), field.end(),
-                                    [](char c) { return c >= '0' && c <= '9'; });
+    const bool digits =
+        !field.empty() && field.size() <= 19 &&
+        std::all_of(field.begin(), field.end(), [](char c) { return c >= '0' && c <= '9'; });
     if (end == std::string_view::npos || !digits) {
       throw std::invalid_argument("malformed " + quoted +
                                   ": expected F/L/X/Y (face/level/x/y, non-negative integers)");
@@ -236,8 +232,8 @@ TileKey TileKey::Parse(std::string_view text) {
 }
 
 std::string TileKey::ToString() const {
-  return std::to_string(face()) + "/" + std::to_string(level()) + "/" + std::to_string(x_) +
-         "/" + std::to_string(y_);
+  return std::to_string(face()) + "/" + std::to_string(level()) + "/" + std::to_string(x_) + "/" +
+         std::to_string(y_);
 }
 
 TileKey TileKey::parent() const {
@@ -312,20 +308,28 @@ std::optional<TileKey> TileKey::Step(int dx, int dy) const {
 
 TileKey TileKey::EdgeNeighbor(TileEdge edge) const {
   switch (edge) {
-    case TileEdge::kLeft: return *Step(-1, 0);
-    case TileEdge::kRight: return *Step(1, 0);
-    case TileEdge::kTop: return *Step(0, -1);
-    case TileEdge::kBottom: break;
+    case TileEdge::kLeft:
+      return *Step(-1, 0);
+    case TileEdge::kRight:
+      return *Step(1, 0);
+    case TileEdge::kTop:
+      return *Step(0, -1);
+    case TileEdge::kBottom:
+      break;
   }
   return *Step(0, 1);
 }
 
 std::optional<TileKey> TileKey::CornerNeighbor(TileCorner corner) const {
   switch (corner) {
-    case TileCorner::kTopLeft: return Step(-1, -1);
-    case TileCorner::kTopRight: return Step(1, -1);
-    case TileCorner::kBottomRight: return Step(1, 1);
-    case TileCorner::kBottomLeft: break;
+    case TileCorner::kTopLeft:
+      return Step(-1, -1);
+    case TileCorner::kTopRight:
+      return Step(1, -1);
+    case TileCorner::kBottomRight:
+      return Step(1, 1);
+    case TileCorner::kBottomLeft:
+      break;
   }
   return Step(-1, 1);
 }
@@ -351,8 +355,7 @@ std::vector<TileKey> TileKey::AllNeighbors() const {
 // ---------------------------------------------------------------------------
 // The chain.
 
-FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat,
-                              double lon) {
+FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat, double lon) {
   CheckLatLon(lat, lon);
   const Vec3 d = body.GeodeticToDirection(lat, lon);
   const FaceUV<double> s = DirectionToFaceUV(d);
@@ -360,8 +363,7 @@ FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double l
   return {s.face, std::clamp(a.u, -1.0, 1.0), std::clamp(a.v, -1.0, 1.0)};
 }
 
-LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping,
-                      const FaceUV<double>& adjusted) {
+LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping, const FaceUV<double>& adjusted) {
   const UV<double> s = mapping.Inverse(adjusted.u, adjusted.v);
   return body.DirectionToGeodetic(FaceUVToDirectionUnnormalized(adjusted.face, s.u, s.v));
 }
@@ -412,8 +414,7 @@ inline FaceUV<double> LocateAdjusted(const Body& body, const Mapping& mapping, d
 
 }  // namespace
 
-TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon,
-                   int level) {
+TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon, int level) {
   CheckLatLon(lat, lon);
   CheckLevel(level);
   const FaceUV<double> a = LocateAdjusted(body, mapping, lat, lon);
@@ -444,8 +445,8 @@ PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, 
 
 TileUVBounds GetTileUVBounds(const TileKey& tile) {
   const double n = tile.tiles_per_side();
-  return {tile.face(), SToU(tile.x() / n), SToU((tile.x() + 1) / n),
-          TToV((tile.y() + 1) / n), TToV(tile.y() / n)};
+  return {tile.face(), SToU(tile.x() / n), SToU((tile.x() + 1) / n), TToV((tile.y() + 1) / n),
+          TToV(tile.y() / n)};
 }
 
 std::array<Vec3, 4> TileCornerDirections(const TileKey& tile, const Mapping& mapping) {
@@ -460,8 +461,7 @@ std::array<Vec3, 4> TileCornerDirections(const TileKey& tile, const Mapping& map
   return out;
 }
 
-std::array<LatLon, 4> TileCorners(const Body& body, const Mapping& mapping,
-                                  const TileKey& tile) {
+std::array<LatLon, 4> TileCorners(const Body& body, const Mapping& mapping, const TileKey& tile) {
   std::array<LatLon, 4> out;
   const std::array<Vec3, 4> d = TileCornerDirections(tile, mapping);
   for (int i = 0; i < 4; ++i) out[i] = body.DirectionToGeodetic(d[i]);
@@ -480,8 +480,7 @@ using D2 = detail::Dual<2>;
 
 // |dX/du' x dX/dv'| at adjusted (u', v') of `face`: the body's surface
 // area per unit area of (u', v').
-double AreaDensity(const Body& body, const Mapping& mapping, Face face, double up,
-                   double vp) {
+double AreaDensity(const Body& body, const Mapping& mapping, Face face, double up, double vp) {
   const detail::Consts<D2> k = detail::CastConstants<D2>(mapping.constants());
   const UV<D2> s =
       detail::Inverse<D2>(mapping.method(), k, D2::Variable(up, 0), D2::Variable(vp, 1));
@@ -550,11 +549,10 @@ namespace {
 // Integral of the area density over the triangle (a, b, c) of `face`, by the
 // Duffy map P(s, t) = a + s (b - a) + s t (c - b) of the unit square, whose
 // Jacobian s |det(b - a, c - b)| keeps the integrand smooth.
-double TriangleArea(const Body& body, const Mapping& mapping, Face face, UV<double> a,
-                    UV<double> b, UV<double> c) {
+double TriangleArea(const Body& body, const Mapping& mapping, Face face, UV<double> a, UV<double> b,
+                    UV<double> c) {
   const GaussRule& rule = GetGaussRule();
-  const double det =
-      std::fabs((b.u - a.u) * (c.v - b.v) - (b.v - a.v) * (c.u - b.u));
+  const double det = std::fabs((b.u - a.u) * (c.v - b.v) - (b.v - a.v) * (c.u - b.u));
   double sum = 0;
   for (int i = 0; i < kGaussPoints; ++i) {
     const double s = 0.5 * (rule.nodes[i] + 1);
@@ -569,8 +567,8 @@ double TriangleArea(const Body& body, const Mapping& mapping, Face face, UV<doub
 }
 
 // Integral of the area density over [u0, u1] x [v0, v1] of `face`.
-double SquareArea(const Body& body, const Mapping& mapping, Face face, double u0,
-                  double u1, double v0, double v1) {
+double SquareArea(const Body& body, const Mapping& mapping, Face face, double u0, double u1,
+                  double v0, double v1) {
   // QSC is not differentiable across the face diagonals |u'| = |v'|. A
   // dyadic square meets a diagonal only corner to corner: split it there.
   if (mapping.method() == MappingMethod::kQsc && (u0 == v0 || u0 == -v1)) {
@@ -602,9 +600,8 @@ double TileArea(const Body& body, const Mapping& mapping, const TileKey& tile) {
   // over a face, and kinks at u' = 0 or v' = 0 (everitt, nowell) fall on
   // their edges.
   constexpr int kMinQuadratureLevel = 3;
-  const int split = tile.level() >= kMinQuadratureLevel
-                        ? 1
-                        : 1 << (kMinQuadratureLevel - tile.level());
+  const int split =
+      tile.level() >= kMinQuadratureLevel ? 1 : 1 << (kMinQuadratureLevel - tile.level());
   const TileUVBounds b = GetTileUVBounds(tile);
   const double hu = (b.u_max - b.u_min) / split, hv = (b.v_max - b.v_min) / split;
   double total = 0;

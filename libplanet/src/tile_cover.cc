@@ -35,8 +35,7 @@ class Region {
 };
 
 double AngleDegrees(const Vec3& a, const Vec3& b) {
-  const double cx = a.y * b.z - a.z * b.y, cy = a.z * b.x - a.x * b.z,
-               cz = a.x * b.y - a.y * b.x;
+  const double cx = a.y * b.z - a.z * b.y, cy = a.z * b.x - a.x * b.z, cz = a.x * b.y - a.y * b.x;
   return detail::Atan2Degrees(std::sqrt(cx * cx + cy * cy + cz * cz),
                               a.x * b.x + a.y * b.y + a.z * b.z);
 }
@@ -44,8 +43,7 @@ double AngleDegrees(const Vec3& a, const Vec3& b) {
 class CapRegion final : public Region {
  public:
   CapRegion(const Body& body, const SphericalCap& cap)
-      : center_(body.GeodeticToDirection(cap.center.lat, cap.center.lon)),
-        radius_(cap.radius) {}
+      : center_(body.GeodeticToDirection(cap.center.lat, cap.center.lon)), radius_(cap.radius) {}
   double Excess(const Vec3& d) const override { return AngleDegrees(d, center_) - radius_; }
   Vec3 InteriorPoint() const override { return center_; }
   std::vector<Vec3> ComplementPoints() const override {
@@ -130,8 +128,11 @@ bool BoundaryReaches(const Search& s, const TileKey& tile, double sign) {
   constexpr double kLipschitz = 4;
   constexpr double kCurveFactor = 1.5;
   const TileUVBounds b = GetTileUVBounds(tile);
-  const UV<double> corners[5] = {{b.u_min, b.v_max}, {b.u_max, b.v_max}, {b.u_max, b.v_min},
-                                 {b.u_min, b.v_min}, {b.u_min, b.v_max}};
+  const UV<double> corners[5] = {{b.u_min, b.v_max},
+                                 {b.u_max, b.v_max},
+                                 {b.u_max, b.v_min},
+                                 {b.u_min, b.v_min},
+                                 {b.u_min, b.v_max}};
   for (int e = 0; e < 4; ++e) {
     const UV<double> p0 = corners[e], p1 = corners[e + 1];
     auto direction = [&](double t) {
@@ -147,8 +148,8 @@ bool BoundaryReaches(const Search& s, const TileKey& tile, double sign) {
       if (values[i] <= kTolerance) return true;
     }
     for (int i = 0; i <= kSamples; ++i) {
-      const bool local_min = (i == 0 || values[i] <= values[i - 1]) &&
-                             (i == kSamples || values[i] <= values[i + 1]);
+      const bool local_min =
+          (i == 0 || values[i] <= values[i - 1]) && (i == kSamples || values[i] <= values[i + 1]);
       if (!local_min) continue;
       const int lo_i = std::max(0, i - 1), hi_i = std::min(kSamples, i + 1);
       const double reach =
@@ -162,11 +163,17 @@ bool BoundaryReaches(const Search& s, const TileKey& tile, double sign) {
       for (int it = 0; it < kIterations; ++it) {
         if (std::min(f1, f2) <= kTolerance) return true;
         if (f1 <= f2) {
-          hi = x2; x2 = x1; f2 = f1;
-          x1 = hi - kPhi * (hi - lo); f1 = f(x1);
+          hi = x2;
+          x2 = x1;
+          f2 = f1;
+          x1 = hi - kPhi * (hi - lo);
+          f1 = f(x1);
         } else {
-          lo = x1; x1 = x2; f1 = f2;
-          x2 = lo + kPhi * (hi - lo); f2 = f(x2);
+          lo = x1;
+          x1 = x2;
+          f1 = f2;
+          x2 = lo + kPhi * (hi - lo);
+          f2 = f(x2);
         }
       }
       if (std::min(f1, f2) <= kTolerance) return true;
@@ -248,8 +255,7 @@ void CheckLatitude(double lat, const char* what) {
 }  // namespace
 
 std::vector<TileKey> TilesCoveringRect(const Body& body, const Mapping& mapping,
-                                       const LatLonRect& rect, int level,
-                                       std::size_t max_tiles) {
+                                       const LatLonRect& rect, int level, std::size_t max_tiles) {
   CheckLatitude(rect.lat_min, "rectangle lat_min");
   CheckLatitude(rect.lat_max, "rectangle lat_max");
   if (rect.lat_min > rect.lat_max) {
@@ -266,8 +272,7 @@ std::vector<TileKey> TilesCoveringRect(const Body& body, const Mapping& mapping,
 }
 
 std::vector<TileKey> TilesCoveringCap(const Body& body, const Mapping& mapping,
-                                      const SphericalCap& cap, int level,
-                                      std::size_t max_tiles) {
+                                      const SphericalCap& cap, int level, std::size_t max_tiles) {
   CheckLatitude(cap.center.lat, "cap centre latitude");
   if (!std::isfinite(cap.center.lon)) {
     throw std::invalid_argument("cap centre longitude must be finite");

@@ -106,8 +106,9 @@ std::string TileText(const nlohmann::json& j) {
   char area[64];
   std::snprintf(area, sizeof area, "%.10g", j["area_m2"].get<double>());
   s += "area      " + std::string(area) + " m^2\n";
-  s += "parent    " + (j["parent"].is_null() ? std::string("none (level 0)")
-                                             : j["parent"].get<std::string>()) + "\n";
+  s += "parent    " +
+       (j["parent"].is_null() ? std::string("none (level 0)") : j["parent"].get<std::string>()) +
+       "\n";
   s += "children ";
   if (j["children"].empty()) s += " none (deepest level)";
   for (const auto& c : j["children"]) s += " " + c.get<std::string>();
@@ -136,7 +137,10 @@ int RunQuery(const QueryOptions& o) {
     throw UsageError("give --lat, --lon and --level, or --tile F/L/X/Y");
   }
   if (by_place && !(o.lat && o.lon && o.level)) {
-    throw UsageError(std::string("missing ") + (!o.lat ? "--lat" : !o.lon ? "--lon" : "--level") +
+    throw UsageError(std::string("missing ") +
+                     (!o.lat   ? "--lat"
+                      : !o.lon ? "--lon"
+                               : "--level") +
                      ": a place needs --lat, --lon and --level");
   }
   const Mapping mapping = MappingFromOptions(o.method, o.param);
@@ -180,8 +184,8 @@ int RunQuery(const QueryOptions& o) {
     out = j.dump(2) + "\n";
   } else {
     if (j.contains("query")) {
-      out += "query     " + LatLonText({j["query"][0], j["query"][1]}) + " on " +
-             body.ToString() + ", " + mapping.ToString() + "\n";
+      out += "query     " + LatLonText({j["query"][0], j["query"][1]}) + " on " + body.ToString() +
+             ", " + mapping.ToString() + "\n";
     } else {
       out += "tile      on " + body.ToString() + ", " + mapping.ToString() + "\n";
     }
@@ -213,8 +217,7 @@ void AddQueryCommand(CLI::App& app, Runner& run) {
       ->type_name("DEGREES");
   cmd->add_option("--lon", opts->lon, "Longitude, degrees (any finite value, wrapped)")
       ->type_name("DEGREES");
-  cmd->add_option("--level", opts->level,
-                  "Tile level, 0.." + std::to_string(TileKey::kMaxLevel))
+  cmd->add_option("--level", opts->level, "Tile level, 0.." + std::to_string(TileKey::kMaxLevel))
       ->type_name("L");
   cmd->add_option("--tile", opts->tile, "A tile key F/L/X/Y (face/level/x/y)")
       ->type_name("F/L/X/Y");

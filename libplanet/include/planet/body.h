@@ -116,9 +116,8 @@ class Body {
   /// (the smaller of the two regions the polygon bounds).
   double GeodesicPolygonArea(std::span<const LatLon> vertices) const;
 
-  friend bool operator==(const Body& x, const Body& y) {
-    return x.a_ == y.a_ && x.b_ == y.b_;
-  }
+  /// Bodies are equal when their radii are.
+  friend bool operator==(const Body& x, const Body& y) { return x.a_ == y.a_ && x.b_ == y.b_; }
 
  private:
   struct Geodesy;  // GeographicLib objects, in body.cc

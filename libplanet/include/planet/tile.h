@@ -136,7 +136,10 @@ class TileKey {
   /// existing corner ones in TileCorner order): 8, 7 or (level 0) 4 tiles.
   std::vector<TileKey> AllNeighbors() const;
 
+  /// Keys are equal when face, level, x and y are.
   friend bool operator==(const TileKey& a, const TileKey& b) = default;
+  /// Keys order as their ids: face, then Hilbert position, parents before
+  /// (and ids around) their descendants' as S2CellId orders.
   friend std::strong_ordering operator<=>(const TileKey& a, const TileKey& b) {
     return a.id() <=> b.id();
   }
@@ -144,7 +147,8 @@ class TileKey {
  private:
   struct Unchecked {};
   constexpr TileKey(Unchecked, Face face, int level, std::uint32_t x, std::uint32_t y)
-      : x_(x), y_(y),
+      : x_(x),
+        y_(y),
         face_level_(static_cast<std::uint32_t>(face) | static_cast<std::uint32_t>(level) << 8) {}
   friend struct detail::TileKeyFactory;
   std::optional<TileKey> Step(int dx, int dy) const;
@@ -162,13 +166,11 @@ class TileKey {
 /// on `body` under `mapping`. lat must lie in [-90, 90], lon be finite
 /// (wrapped); throws std::invalid_argument otherwise. Faces by the edge rule;
 /// u', v' are clamped to [-1, 1] (a mapping may round 1 ulp past an edge).
-FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat,
-                              double lon);
+FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat, double lon);
 /// Steps 5 -> 1: geodetic (lat, lon) in degrees of adjusted (face, u', v')
 /// in [-1, 1]^2; the inverse of LatLonToFaceUV to ~1e-13 degrees (at the
 /// poles the longitude is 0).
-LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping,
-                      const FaceUV<double>& adjusted);
+LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping, const FaceUV<double>& adjusted);
 
 /// Steps 5 -> 7: the level-`level` tile holding adjusted point `adjusted`
 /// (s = 1 or t = 1 go to the last column or row). Throws
@@ -178,8 +180,7 @@ TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level);
 /// Steps 1 -> 7: the tile at `level` that holds geodetic (lat, lon) degrees.
 /// Throws std::invalid_argument for lat outside [-90, 90], non-finite input
 /// or a level outside 0..kMaxLevel. No heap, no GeographicLib.
-TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon,
-                   int level);
+TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon, int level);
 
 /// Layout of a stored tile image (coords.h, step 8).
 struct TileLayout {
@@ -189,6 +190,7 @@ struct TileLayout {
 
 /// A place located in a tile image.
 struct PixelLocation {
+  /// The tile holding the place.
   TileKey tile;
   /// Continuous pixel position in the stored (N + 2B)^2 image, pixel-is-area:
   /// px = (s 2^L - x) N + B, py = (t 2^L - y) N + B, in [B, N + B].
@@ -207,8 +209,8 @@ PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, 
 /// The tile's extent in adjusted coordinates: u' in [u_min, u_max], v' in
 /// [v_min, v_max] (v_max is the top edge).
 struct TileUVBounds {
-  Face face;
-  double u_min, u_max, v_min, v_max;
+  Face face;                          ///< the tile's face
+  double u_min, u_max, v_min, v_max;  ///< in [-1, 1]
 };
 /// The (u', v') extent of `tile` (exact: dyadic fractions).
 TileUVBounds GetTileUVBounds(const TileKey& tile);
@@ -218,8 +220,7 @@ TileUVBounds GetTileUVBounds(const TileKey& tile);
 std::array<Vec3, 4> TileCornerDirections(const TileKey& tile, const Mapping& mapping);
 /// The geodetic (lat, lon) of the tile's corners in degrees, in TileCorner
 /// order (top-left, top-right, bottom-right, bottom-left in image terms).
-std::array<LatLon, 4> TileCorners(const Body& body, const Mapping& mapping,
-                                  const TileKey& tile);
+std::array<LatLon, 4> TileCorners(const Body& body, const Mapping& mapping, const TileKey& tile);
 /// The geodetic (lat, lon) in degrees of the tile's centre: the image of the
 /// centre of its (u', v') square.
 LatLon TileCenter(const Body& body, const Mapping& mapping, const TileKey& tile);
@@ -244,16 +245,16 @@ double TileArea(const Body& body, const Mapping& mapping, const TileKey& tile);
 /// crosses the antimeridian (e.g. 170 .. -170); lon_min = -180, lon_max =
 /// 180 is every longitude. Bounds are closed.
 struct LatLonRect {
-  double lat_min = -90, lat_max = 90;
-  double lon_min = -180, lon_max = 180;
+  double lat_min = -90, lat_max = 90;    ///< degrees, lat_min <= lat_max
+  double lon_min = -180, lon_max = 180;  ///< degrees, any finite values
 };
 
 /// The directions within `radius` degrees (in (0, 180]) of the geocentric
 /// direction of `center` (geodetic degrees): on a sphere, the points within
 /// great-circle distance R * radius (radians) of the centre.
 struct SphericalCap {
-  LatLon center;
-  double radius = 1;
+  LatLon center;      ///< geodetic degrees
+  double radius = 1;  ///< angle from the centre's direction, degrees, (0, 180]
 };
 
 /// The tiles at `level` that intersect `rect`, sorted by id. Every tile that
