@@ -63,8 +63,10 @@
 //  7. Tile (face, level, x, y): level L >= 0 splits a face into 2^L x 2^L
 //     tiles; x = floor(s 2^L), y = floor(t 2^L), both in [0, 2^L), with y = 0
 //     the top row. Points with s = 1 (t = 1) go to the last column (row).
-//     See tile.h for keys, ids, neighbours and bounds: TileKey, LocateTile
-//     (steps 1 -> 7) and TileCorners / TileCenter (7 -> 1).
+//     See tile.h for keys, ids, neighbours and bounds: TileKey (whose 64-bit
+//     id orders tiles face by face along a Hilbert curve, laid out like
+//     S2CellId), LocateTile (steps 1 -> 7) and TileCorners / TileCenter
+//     (7 -> 1).
 //
 //  8. Pixel (px, py) within a tile of N x N interior pixels and a border of B
 //     pixels: the stored image is (N + 2B) x (N + 2B). Continuous pixel
