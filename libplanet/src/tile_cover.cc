@@ -119,13 +119,14 @@ Vec3 DirectionAt(const Mapping& mapping, Face face, double up, double vp) {
 // the region). Each edge is sampled; the bracket around a sampled local
 // minimum is refined by golden-section search unless the excess there cannot
 // reach the tolerance: it changes by at most kLipschitz degrees per degree
-// moved (1 for a cap; about pi for a rectangle, from the cos(lat) scaling of
-// longitude), and the curve between samples is at most kCurveFactor times
-// longer than the angle between them.
+// moved (1 for a cap; for a rectangle the latitude term changes by at most
+// (a/b)^2 <= 1.5625 per degree, and the longitude term lon_out cos(lat) by at
+// most 1 + (pi/180) 180 (a/b)^2 < 6), and the curve between samples is at
+// most kCurveFactor times longer than the angle between them.
 bool BoundaryReaches(const Search& s, const TileKey& tile, double sign) {
   constexpr int kSamples = 16;
   constexpr int kIterations = 40;
-  constexpr double kLipschitz = 4;
+  constexpr double kLipschitz = 6;
   constexpr double kCurveFactor = 1.5;
   const TileUVBounds b = GetTileUVBounds(tile);
   const UV<double> corners[5] = {{b.u_min, b.v_max},
