@@ -166,6 +166,39 @@ TEST(TilesCovering, RectanglesAreCoveredTightly) {
   }
 }
 
+// Exhaustively at a low level: no tile left out holds a sampled point of the
+// region.
+TEST(TilesCovering, NoTileLeftOutMeetsTheRegion) {
+  const Body body;
+  const std::vector<Region> regions = {{true, {{20, 40}, 30}, {}},
+                                       {true, {{-80, 170}, 15}, {}},
+                                       {false, {}, {-30, 50, 150, -100}},
+                                       {false, {}, {60, 90, -180, 180}}};
+  for (const Mapping& m : {Mapping(), Mapping(MappingMethod::kQsc)}) {
+    for (const Region& r : regions) {
+      const std::vector<TileKey> tiles = Cover(body, m, r, 3);
+      for (Face f = 0; f < kFaceCount; ++f) {
+        for (std::uint32_t y = 0; y < 8; ++y) {
+          for (std::uint32_t x = 0; x < 8; ++x) {
+            const TileKey t(f, 3, x, y);
+            if (std::binary_search(tiles.begin(), tiles.end(), t)) continue;
+            const TileUVBounds b = GetTileUVBounds(t);
+            constexpr int kGrid = 32;
+            for (int j = 0; j <= kGrid; ++j) {
+              for (int i = 0; i <= kGrid; ++i) {
+                const UV<double> s = m.Inverse(b.u_min + (b.u_max - b.u_min) * i / kGrid,
+                                               b.v_min + (b.v_max - b.v_min) * j / kGrid);
+                ASSERT_GT(DistanceTo(body, r, FaceUVToDirection(f, s.u, s.v)), 0)
+                    << m.ToString() << ": " << t.ToString() << " meets the region";
+              }
+            }
+          }
+        }
+      }
+    }
+  }
+}
+
 TEST(TilesCovering, WholeSphereAndSmallRegions) {
   const Body body;
   const Mapping m(MappingMethod::kQsc);

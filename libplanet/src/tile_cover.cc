@@ -116,9 +116,10 @@ Vec3 DirectionAt(const Mapping& mapping, Face face, double up, double vp) {
 
 // Whether sign * excess comes down to kTolerance somewhere on the tile's
 // boundary (sign = +1: the boundary meets the region; sign = -1: it leaves
-// the region). Each edge is sampled; the bracket around a sampled local
-// minimum is refined by golden-section search unless the excess there cannot
-// reach the tolerance: it changes by at most kLipschitz degrees per degree
+// the region). Each edge is sampled; the interval between two samples is
+// searched for its minimum (golden section; the intervals are short enough
+// for the excess to be unimodal there) unless the excess there cannot reach
+// the tolerance: it changes by at most kLipschitz degrees per degree
 // moved (1 for a cap; for a rectangle the latitude term changes by at most
 // (a/b)^2 <= 1.5625 per degree, and the longitude term lon_out cos(lat) by at
 // most 1 + (pi/180) 180 (a/b)^2 < 6), and the curve between samples is at
@@ -148,16 +149,12 @@ bool BoundaryReaches(const Search& s, const TileKey& tile, double sign) {
       values[i] = sign * s.region.Excess(points[i]);
       if (values[i] <= kTolerance) return true;
     }
-    for (int i = 0; i <= kSamples; ++i) {
-      const bool local_min =
-          (i == 0 || values[i] <= values[i - 1]) && (i == kSamples || values[i] <= values[i + 1]);
-      if (!local_min) continue;
-      const int lo_i = std::max(0, i - 1), hi_i = std::min(kSamples, i + 1);
-      const double reach =
-          kLipschitz * kCurveFactor *
-          std::max(AngleDegrees(points[lo_i], points[i]), AngleDegrees(points[i], points[hi_i]));
-      if (values[i] - reach > kTolerance) continue;
-      double lo = lo_i / double(kSamples), hi = hi_i / double(kSamples);
+    for (int i = 0; i < kSamples; ++i) {
+      // Lower bound of the excess between samples i and i + 1: it falls by
+      // at most kLipschitz per degree from either end.
+      const double reach = kLipschitz * kCurveFactor * AngleDegrees(points[i], points[i + 1]);
+      if (0.5 * (values[i] + values[i + 1] - reach) > kTolerance) continue;
+      double lo = i / double(kSamples), hi = (i + 1) / double(kSamples);
       constexpr double kPhi = 0.6180339887498949;
       double x1 = hi - kPhi * (hi - lo), x2 = lo + kPhi * (hi - lo);
       double f1 = f(x1), f2 = f(x2);
