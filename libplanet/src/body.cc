@@ -4,7 +4,6 @@
 #include <GeographicLib/Geocentric.hpp>
 #include <GeographicLib/Geodesic.hpp>
 #include <GeographicLib/PolygonArea.hpp>
-
 #include <charconv>
 #include <cmath>
 #include <stdexcept>
@@ -60,8 +59,8 @@ void CheckAxes(double a, double b, const std::string& context) {
                                 " m (only oblate bodies, b <= a, are supported)");
   }
   if (b < Body::kMinAxisRatio * a) {
-    throw std::invalid_argument(context + "b / a = " + ShortestDigits(b / a) +
-                                " is below " + ShortestDigits(Body::kMinAxisRatio) +
+    throw std::invalid_argument(context + "b / a = " + ShortestDigits(b / a) + " is below " +
+                                ShortestDigits(Body::kMinAxisRatio) +
                                 " (flattening above 0.2 is not supported)");
   }
 }
@@ -75,18 +74,18 @@ std::string DefaultName(double a, double b) {
 
 }  // namespace
 
-Body::Body(double a, double b, std::string name)
+Body::Body(double a, double b, std::string name, double flattening)
     : a_(a),
       b_(b),
       axis_ratio2_((b / a) * (b / a)),
       name_(std::move(name)),
-      geodesy_(std::make_shared<const Geodesy>(a, (a - b) / a)) {}
+      geodesy_(std::make_shared<const Geodesy>(a, flattening)) {}
 
-Body::Body() : Body(kWgs84A, kWgs84A * (1 - kWgs84F), "wgs84") {
-  // Keep GeographicLib's own flattening for WGS84 rather than one recomputed
-  // from b, so that its results match other WGS84 software bit for bit.
-  geodesy_ = std::make_shared<const Geodesy>(kWgs84A, kWgs84F);
-}
+Body::Body(double a, double b, std::string name) : Body(a, b, std::move(name), (a - b) / a) {}
+
+// GeographicLib gets WGS84's defining flattening rather than one recomputed
+// from b, so that its results match other WGS84 software bit for bit.
+Body::Body() : Body(kWgs84A, kWgs84A * (1 - kWgs84F), "wgs84", kWgs84F) {}
 
 Body Body::Sphere(double radius) {
   CheckRadius(radius, "radius", "sphere: ");
@@ -120,21 +119,21 @@ Body Body::Parse(std::string_view text) {
   if (comma != std::string_view::npos) {
     double a = 0, b = 0;
     if (!ParseNumber(text.substr(0, comma), a) || !ParseNumber(text.substr(comma + 1), b)) {
-      throw std::invalid_argument(quoted +
-                                  "expected 'a,b' with a, b the equatorial and polar radii in metres");
+      throw std::invalid_argument(
+          quoted + "expected 'a,b' with a, b the equatorial and polar radii in metres");
     }
     CheckAxes(a, b, quoted);
     return Body(a, b, DefaultName(a, b));
   }
-  throw std::invalid_argument(quoted +
-                              "expected wgs84, sphere, moon, mars, sphere:R or a,b (radii in metres)");
+  throw std::invalid_argument(
+      quoted + "expected wgs84, sphere, moon, mars, sphere:R or a,b (radii in metres)");
 }
 
 double Body::SurfaceArea() const { return geodesy_->ellipsoid.Area(); }
 
 Vec3 Body::GeodeticToDirection(double lat, double lon) const {
   const detail::SinCos p = detail::SinCosDegrees(lat);
-  const detail::SinCos l = detail::SinCosDegrees(lon);
+  const detail::SinCos l = detail::SinCosDegrees(WrapLongitude(lon));
   // The surface point is (N cos(lat) cos(lon), N cos(lat) sin(lon),
   // N (b/a)^2 sin(lat)); N drops out on normalising.
   const double z = axis_ratio2_ * p.sin;
@@ -152,11 +151,13 @@ LatLon Body::DirectionToGeodetic(const Vec3& d) const {
 }
 
 double Body::GeodeticToGeocentricLatitude(double lat) const {
+  if (!(std::fabs(lat) <= 90)) return lat;  // out of range or NaN: unspecified
   const detail::SinCos p = detail::SinCosDegrees(lat);
   return detail::Atan2Degrees(axis_ratio2_ * p.sin, p.cos);
 }
 
 double Body::GeocentricToGeodeticLatitude(double lat) const {
+  if (!(std::fabs(lat) <= 90)) return lat;  // out of range or NaN: unspecified
   const detail::SinCos p = detail::SinCosDegrees(lat);
   return detail::Atan2Degrees(p.sin, axis_ratio2_ * p.cos);
 }

@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <bit>
 #include <charconv>
-#include <numbers>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 
 #include "angles.h"
@@ -15,8 +15,8 @@ namespace planet {
 namespace {
 
 // ---------------------------------------------------------------------------
-// Hilbert curve tables, as S2 builds them: 4 levels (4 bits of x and of y,
-// 8 bits of curve position) per lookup. An orientation is a combination of
+// Hilbert curve decoding table, as S2 builds it: 4 levels (8 bits of curve
+// position -> 4 bits of x and of y) per lookup. An orientation is a combination of
 // kSwap (exchange x and y) and kInvert (reflect both).
 
 constexpr int kSwap = 1;
@@ -28,8 +28,6 @@ constexpr int kPosToXY[4][4] = {{0, 1, 3, 2}, {0, 2, 3, 1}, {3, 2, 0, 1}, {3, 1,
 constexpr int kPosToOrientation[4] = {kSwap, 0, 0, kInvert | kSwap};
 
 struct HilbertTables {
-  // (x4 << 6 | y4 << 2 | orientation) -> (pos8 << 2 | orientation after)
-  std::uint16_t xy_to_pos[1 << (2 * kLookupBits + 2)];
   // (pos8 << 2 | orientation) -> (x4 << 6 | y4 << 2 | orientation after)
   std::uint16_t pos_to_xy[1 << (2 * kLookupBits + 2)];
 };
@@ -47,7 +45,6 @@ constexpr HilbertTables MakeHilbertTables() {
         orientation ^= kPosToOrientation[index];
       }
       const int xy = (x << kLookupBits) | y;
-      t.xy_to_pos[(xy << 2) | start] = static_cast<std::uint16_t>((pos << 2) | orientation);
       t.pos_to_xy[(pos << 2) | start] = static_cast<std::uint16_t>((xy << 2) | orientation);
     }
   }
@@ -58,21 +55,42 @@ constexpr HilbertTables kHilbert = MakeHilbertTables();
 
 constexpr int kMaxLevel = TileKey::kMaxLevel;
 
-// The level-30 id of the leaf at (x, y) in [0, 2^30)^2 of `face`; every face
-// starts in orientation 0. The top lookup sees x, y < 4 (two leading zero
-// levels, which swap the orientation twice and leave it unchanged).
-inline std::uint64_t LeafId(Face face, std::uint32_t x, std::uint32_t y) {
-  std::uint64_t n = static_cast<std::uint64_t>(face) << (2 * kMaxLevel);
-  int bits = 0;
-  constexpr std::uint32_t kMask = (1u << kLookupBits) - 1;
-  for (int k = 7; k >= 0; --k) {
-    bits += static_cast<int>((x >> (k * kLookupBits)) & kMask) << (kLookupBits + 2);
-    bits += static_cast<int>((y >> (k * kLookupBits)) & kMask) << 2;
-    bits = kHilbert.xy_to_pos[bits];
-    n |= static_cast<std::uint64_t>(bits >> 2) << (k * 2 * kLookupBits);
-    bits &= kSwap | kInvert;
+// Spreads the low 32 bits of v to the even bits of the result.
+inline std::uint64_t SpreadBits(std::uint64_t v) {
+  v &= 0xFFFFFFFFull;
+  v = (v | (v << 16)) & 0x0000FFFF0000FFFFull;
+  v = (v | (v << 8)) & 0x00FF00FF00FF00FFull;
+  v = (v | (v << 4)) & 0x0F0F0F0F0F0F0F0Full;
+  v = (v | (v << 2)) & 0x3333333333333333ull;
+  v = (v | (v << 1)) & 0x5555555555555555ull;
+  return v;
+}
+
+// The position (64 bits) of cell (x, y), x, y < 2^32, along the same Hilbert
+// curve as the tables above (orientation 0 at the top), without the tables'
+// chain of dependent lookups: the curve's state machine is composed over all
+// levels at once by a parallel prefix scan (5 rounds of bit operations on
+// the per-level transforms A, B, C, D), the method of "2D Hilbert curves in
+// O(1)" (rawrunprotected, 2016), here for 32-bit coordinates. FromId (table
+// based) inverts it exactly; the tests check both against each other.
+inline std::uint64_t HilbertPosition32(std::uint64_t x, std::uint64_t y) {
+  constexpr std::uint64_t kAll = 0xFFFFFFFFull;
+  std::uint64_t a = x ^ y, b = kAll ^ a, c = kAll ^ (x | y), d = x & (y ^ kAll);
+  std::uint64_t ta = a | (b >> 1);
+  std::uint64_t tb = (a >> 1) ^ a;
+  std::uint64_t tc = ((c >> 1) ^ (b & (d >> 1))) ^ c;
+  std::uint64_t td = ((a & (c >> 1)) ^ (d >> 1)) ^ d;
+  for (int step = 2; step <= 16; step *= 2) {
+    a = ta, b = tb, c = tc, d = td;
+    ta = (a & (a >> step)) ^ (b & (b >> step));
+    tb = (a & (b >> step)) ^ (b & ((a ^ b) >> step));
+    tc ^= (a & (c >> step)) ^ (b & (d >> step));
+    td ^= (b & (c >> step)) ^ ((a ^ b) & (d >> step));
   }
-  return n * 2 + 1;
+  const std::uint64_t p = tc ^ (tc >> 1), q = td ^ (td >> 1);
+  const std::uint64_t low = (x ^ y) & kAll;
+  const std::uint64_t high = (q | (kAll ^ (low | p))) & kAll;
+  return (SpreadBits(high) << 1) | SpreadBits(low);
 }
 
 inline std::uint64_t LowestBitForLevel(int level) {
@@ -84,12 +102,11 @@ std::string ValidationError(Face face, int level, std::uint64_t x, std::uint64_t
     return "face " + std::to_string(face) + " is out of range 0..5";
   }
   if (level < 0 || level > kMaxLevel) {
-    return "level " + std::to_string(level) + " is out of range 0.." +
-           std::to_string(kMaxLevel);
+    return "level " + std::to_string(level) + " is out of range 0.." + std::to_string(kMaxLevel);
   }
   const std::uint64_t n = std::uint64_t{1} << level;
-  const std::string range = " is out of range 0.." + std::to_string(n - 1) +
-                            " at level " + std::to_string(level);
+  const std::string range =
+      " is out of range 0.." + std::to_string(n - 1) + " at level " + std::to_string(level);
   if (x >= n) return "x " + std::to_string(x) + range;
   if (y >= n) return "y " + std::to_string(y) + range;
   return {};
@@ -106,8 +123,7 @@ void CheckLatLon(double lat, double lon) {
   if (!std::isfinite(lat) || lat < -90.0 || lat > 90.0) {
     char buf[64];
     std::snprintf(buf, sizeof buf, "%.17g", lat);
-    throw std::invalid_argument(std::string("latitude ") + buf +
-                                " is outside [-90, 90] degrees");
+    throw std::invalid_argument(std::string("latitude ") + buf + " is outside [-90, 90] degrees");
   }
   if (!std::isfinite(lon)) {
     char buf[64];
@@ -148,8 +164,7 @@ TileKey::TileKey(Face face, int level, std::uint32_t x, std::uint32_t y) {
 
 bool TileKey::IsValidId(std::uint64_t id) {
   // A face in 0..5 and a sentinel bit at an even position.
-  return (id >> (2 * kMaxLevel + 1)) < kFaceCount &&
-         (id & (~id + 1) & 0x1555555555555555ULL) != 0;
+  return (id >> (2 * kMaxLevel + 1)) < kFaceCount && (id & (~id + 1) & 0x1555555555555555ULL) != 0;
 }
 
 TileKey TileKey::FromId(std::uint64_t id) {
@@ -167,8 +182,7 @@ TileKey TileKey::FromId(std::uint64_t id) {
             << 2;
     bits = kHilbert.pos_to_xy[bits];
     x += static_cast<std::uint32_t>(bits >> (kLookupBits + 2)) << (k * kLookupBits);
-    y += static_cast<std::uint32_t>((bits >> 2) & ((1 << kLookupBits) - 1))
-         << (k * kLookupBits);
+    y += static_cast<std::uint32_t>((bits >> 2) & ((1 << kLookupBits) - 1)) << (k * kLookupBits);
     bits &= kSwap | kInvert;
   }
   const int shift = kMaxLevel - level;
@@ -176,14 +190,19 @@ TileKey TileKey::FromId(std::uint64_t id) {
 }
 
 std::uint64_t TileKey::id() const {
-  const int shift = kMaxLevel - level_;
-  const std::uint64_t leaf = LeafId(face_, x_ << shift, y_ << shift);
-  const std::uint64_t lsb = LowestBitForLevel(level_);
-  return (leaf & (~lsb + 1)) | lsb;
+  if (level() == 0)
+    return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) | LowestBitForLevel(0);
+  // Hilbert position of (x, y) on the 2^32 grid, keeping its top 2L bits.
+  const int shift = 32 - level();
+  const std::uint64_t pos =
+      HilbertPosition32(std::uint64_t{x_} << shift, std::uint64_t{y_} << shift) >>
+      (64 - 2 * level());
+  return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) |
+         (pos << (2 * (kMaxLevel - level()) + 1)) | LowestBitForLevel(level());
 }
 
-std::uint64_t TileKey::id_range_min() const { return id() - (LowestBitForLevel(level_) - 1); }
-std::uint64_t TileKey::id_range_max() const { return id() + (LowestBitForLevel(level_) - 1); }
+std::uint64_t TileKey::id_range_min() const { return id() - (LowestBitForLevel(level()) - 1); }
+std::uint64_t TileKey::id_range_max() const { return id() + (LowestBitForLevel(level()) - 1); }
 
 TileKey TileKey::Parse(std::string_view text) {
   const std::string quoted = "tile key '" + std::string(text) + "'";
@@ -193,9 +212,9 @@ TileKey TileKey::Parse(std::string_view text) {
     const std::size_t end = i < 3 ? text.find('/', begin) : text.size();
     const std::string_view field =
         end == std::string_view::npos ? std::string_view() : text.substr(begin, end - begin);
-    const bool digits = !field.empty() && field.size() <= 19 &&
-                        std::all_of(field.begin(), field.end(),
-                                    [](char c) { return c >= '0' && c <= '9'; });
+    const bool digits =
+        !field.empty() && field.size() <= 19 &&
+        std::all_of(field.begin(), field.end(), [](char c) { return c >= '0' && c <= '9'; });
     if (end == std::string_view::npos || !digits) {
       throw std::invalid_argument("malformed " + quoted +
                                   ": expected F/L/X/Y (face/level/x/y, non-negative integers)");
@@ -213,27 +232,27 @@ TileKey TileKey::Parse(std::string_view text) {
 }
 
 std::string TileKey::ToString() const {
-  return std::to_string(face_) + "/" + std::to_string(level_) + "/" + std::to_string(x_) +
-         "/" + std::to_string(y_);
+  return std::to_string(face()) + "/" + std::to_string(level()) + "/" + std::to_string(x_) + "/" +
+         std::to_string(y_);
 }
 
 TileKey TileKey::parent() const {
-  if (level_ == 0) throw std::logic_error("TileKey " + ToString() + " at level 0 has no parent");
-  return TileKey(Unchecked{}, face_, level_ - 1, x_ >> 1, y_ >> 1);
+  if (level() == 0) throw std::logic_error("TileKey " + ToString() + " at level 0 has no parent");
+  return TileKey(Unchecked{}, face(), level() - 1, x_ >> 1, y_ >> 1);
 }
 
-TileKey TileKey::parent(int level) const {
-  if (level < 0 || level > level_) {
+TileKey TileKey::parent(int ancestor_level) const {
+  if (ancestor_level < 0 || ancestor_level > level()) {
     throw std::invalid_argument("TileKey " + ToString() + ": ancestor level " +
-                                std::to_string(level) + " is out of range 0.." +
-                                std::to_string(level_));
+                                std::to_string(ancestor_level) + " is out of range 0.." +
+                                std::to_string(level()));
   }
-  const int shift = level_ - level;
-  return TileKey(Unchecked{}, face_, level, x_ >> shift, y_ >> shift);
+  const int shift = level() - ancestor_level;
+  return TileKey(Unchecked{}, face(), ancestor_level, x_ >> shift, y_ >> shift);
 }
 
 TileKey TileKey::child(int k) const {
-  if (level_ == kMaxLevel) {
+  if (level() == kMaxLevel) {
     throw std::logic_error("TileKey " + ToString() + " at the deepest level has no children");
   }
   if (k < 0 || k > 3) {
@@ -241,7 +260,7 @@ TileKey TileKey::child(int k) const {
   }
   // As S2CellId::child: the children's ids are spaced by the child level's
   // lowest bit times 2 around the parent's id.
-  const std::uint64_t new_lsb = LowestBitForLevel(level_) >> 2;
+  const std::uint64_t new_lsb = LowestBitForLevel(level()) >> 2;
   return FromId(id() + (static_cast<std::uint64_t>(2 * k + 1) - 4) * new_lsb);
 }
 
@@ -250,8 +269,8 @@ std::array<TileKey, 4> TileKey::children() const {
 }
 
 bool TileKey::Contains(const TileKey& other) const {
-  if (other.face_ != face_ || other.level_ < level_) return false;
-  const int shift = other.level_ - level_;
+  if (other.face() != face() || other.level() < level()) return false;
+  const int shift = other.level() - level();
   return (other.x_ >> shift) == x_ && (other.y_ >> shift) == y_;
 }
 
@@ -260,17 +279,17 @@ bool TileKey::Contains(const TileKey& other) const {
 // integers), and a step to the next tile moves U or V by 2. A step past the
 // face edge is folded over the cube edge onto the adjacent face.
 std::optional<TileKey> TileKey::Step(int dx, int dy) const {
-  const std::int64_t n = std::int64_t{1} << level_;
+  const std::int64_t n = std::int64_t{1} << level();
   const std::int64_t u = 2 * static_cast<std::int64_t>(x_) + 1 - n + 2 * dx;
   const std::int64_t v = n - 2 * static_cast<std::int64_t>(y_) - 1 - 2 * dy;
   const bool out_u = u > n || u < -n;
   const bool out_v = v > n || v < -n;
   if (!out_u && !out_v) {
-    return TileKey(Unchecked{}, face_, level_, static_cast<std::uint32_t>(x_ + dx),
+    return TileKey(Unchecked{}, face(), level(), static_cast<std::uint32_t>(x_ + dx),
                    static_cast<std::uint32_t>(y_ + dy));
   }
   if (out_u && out_v) return std::nullopt;  // past a cube corner
-  const IFrame f = GetIFrame(face_);
+  const IFrame f = GetIFrame(face());
   IVec p = n * f.normal + u * f.u_axis + v * f.v_axis;
   // Past the edge by k = 1 along `axis`: back to the edge, then down the
   // adjacent face (whose normal is `axis`) by the same k.
@@ -283,26 +302,34 @@ std::optional<TileKey> TileKey::Step(int dx, int dy) const {
   }
   const IFrame h = GetIFrame(g);
   const std::int64_t u2 = Dot(p, h.u_axis), v2 = Dot(p, h.v_axis);
-  return TileKey(Unchecked{}, g, level_, static_cast<std::uint32_t>((u2 + n - 1) / 2),
+  return TileKey(Unchecked{}, g, level(), static_cast<std::uint32_t>((u2 + n - 1) / 2),
                  static_cast<std::uint32_t>((n - 1 - v2) / 2));
 }
 
 TileKey TileKey::EdgeNeighbor(TileEdge edge) const {
   switch (edge) {
-    case TileEdge::kLeft: return *Step(-1, 0);
-    case TileEdge::kRight: return *Step(1, 0);
-    case TileEdge::kTop: return *Step(0, -1);
-    case TileEdge::kBottom: break;
+    case TileEdge::kLeft:
+      return *Step(-1, 0);
+    case TileEdge::kRight:
+      return *Step(1, 0);
+    case TileEdge::kTop:
+      return *Step(0, -1);
+    case TileEdge::kBottom:
+      break;
   }
   return *Step(0, 1);
 }
 
 std::optional<TileKey> TileKey::CornerNeighbor(TileCorner corner) const {
   switch (corner) {
-    case TileCorner::kTopLeft: return Step(-1, -1);
-    case TileCorner::kTopRight: return Step(1, -1);
-    case TileCorner::kBottomRight: return Step(1, 1);
-    case TileCorner::kBottomLeft: break;
+    case TileCorner::kTopLeft:
+      return Step(-1, -1);
+    case TileCorner::kTopRight:
+      return Step(1, -1);
+    case TileCorner::kBottomRight:
+      return Step(1, 1);
+    case TileCorner::kBottomLeft:
+      break;
   }
   return Step(-1, 1);
 }
@@ -328,8 +355,7 @@ std::vector<TileKey> TileKey::AllNeighbors() const {
 // ---------------------------------------------------------------------------
 // The chain.
 
-FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat,
-                              double lon) {
+FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat, double lon) {
   CheckLatLon(lat, lon);
   const Vec3 d = body.GeodeticToDirection(lat, lon);
   const FaceUV<double> s = DirectionToFaceUV(d);
@@ -337,21 +363,37 @@ FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double l
   return {s.face, std::clamp(a.u, -1.0, 1.0), std::clamp(a.v, -1.0, 1.0)};
 }
 
-LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping,
-                      const FaceUV<double>& adjusted) {
+LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping, const FaceUV<double>& adjusted) {
   const UV<double> s = mapping.Inverse(adjusted.u, adjusted.v);
   return body.DirectionToGeodetic(FaceUVToDirectionUnnormalized(adjusted.face, s.u, s.v));
 }
 
+namespace detail {
+struct TileKeyFactory {
+  static TileKey Make(Face face, int level, std::uint32_t x, std::uint32_t y) {
+    return TileKey(TileKey::Unchecked{}, face, level, x, y);
+  }
+};
+}  // namespace detail
+
+namespace {
+
+// Steps 5 -> 7 for a checked level.
+inline TileKey FaceUVToTileUnchecked(Face face, double u, double v, int level) {
+  const std::uint32_t last = (std::uint32_t{1} << level) - 1;
+  const double n = static_cast<double>(last) + 1.0;
+  // floor(s 2^L), with s = 1 (and any rounding past the face) clamped; the
+  // product is >= 0 after the clamp, so truncation is the floor.
+  const auto x = static_cast<std::uint32_t>(std::max(UToS(u) * n, 0.0));
+  const auto y = static_cast<std::uint32_t>(std::max(VToT(v) * n, 0.0));
+  return detail::TileKeyFactory::Make(face, level, std::min(x, last), std::min(y, last));
+}
+
+}  // namespace
+
 TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level) {
   CheckLevel(level);
-  const double n = static_cast<double>(std::uint32_t{1} << level);
-  const double last = n - 1;
-  // floor(s 2^L), with s = 1 (and any rounding past the face) clamped.
-  const double x = std::clamp(std::floor(UToS(adjusted.u) * n), 0.0, last);
-  const double y = std::clamp(std::floor(VToT(adjusted.v) * n), 0.0, last);
-  return TileKey(TileKey::Unchecked{}, adjusted.face, level, static_cast<std::uint32_t>(x),
-                 static_cast<std::uint32_t>(y));
+  return FaceUVToTileUnchecked(adjusted.face, adjusted.u, adjusted.v, level);
 }
 
 namespace {
@@ -362,7 +404,7 @@ namespace {
 inline FaceUV<double> LocateAdjusted(const Body& body, const Mapping& mapping, double lat,
                                      double lon) {
   const detail::SinCos p = detail::SinCosDegrees(lat);
-  const detail::SinCos l = detail::SinCosDegrees(lon);
+  const detail::SinCos l = detail::SinCosDegrees(WrapLongitude(lon));
   const Vec3 d{p.cos * l.cos, p.cos * l.sin, body.axis_ratio_squared() * p.sin};
   const FaceUV<double> s = DirectionToFaceUV(d);
   const UV<double> a = detail::Forward<double>(
@@ -372,10 +414,11 @@ inline FaceUV<double> LocateAdjusted(const Body& body, const Mapping& mapping, d
 
 }  // namespace
 
-TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon,
-                   int level) {
+TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon, int level) {
   CheckLatLon(lat, lon);
-  return FaceUVToTile(LocateAdjusted(body, mapping, lat, lon), level);
+  CheckLevel(level);
+  const FaceUV<double> a = LocateAdjusted(body, mapping, lat, lon);
+  return FaceUVToTileUnchecked(a.face, a.u, a.v, level);
 }
 
 PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, double lon,
@@ -402,8 +445,8 @@ PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, 
 
 TileUVBounds GetTileUVBounds(const TileKey& tile) {
   const double n = tile.tiles_per_side();
-  return {tile.face(), SToU(tile.x() / n), SToU((tile.x() + 1) / n),
-          TToV((tile.y() + 1) / n), TToV(tile.y() / n)};
+  return {tile.face(), SToU(tile.x() / n), SToU((tile.x() + 1) / n), TToV((tile.y() + 1) / n),
+          TToV(tile.y() / n)};
 }
 
 std::array<Vec3, 4> TileCornerDirections(const TileKey& tile, const Mapping& mapping) {
@@ -418,8 +461,7 @@ std::array<Vec3, 4> TileCornerDirections(const TileKey& tile, const Mapping& map
   return out;
 }
 
-std::array<LatLon, 4> TileCorners(const Body& body, const Mapping& mapping,
-                                  const TileKey& tile) {
+std::array<LatLon, 4> TileCorners(const Body& body, const Mapping& mapping, const TileKey& tile) {
   std::array<LatLon, 4> out;
   const std::array<Vec3, 4> d = TileCornerDirections(tile, mapping);
   for (int i = 0; i < 4; ++i) out[i] = body.DirectionToGeodetic(d[i]);
@@ -438,8 +480,7 @@ using D2 = detail::Dual<2>;
 
 // |dX/du' x dX/dv'| at adjusted (u', v') of `face`: the body's surface
 // area per unit area of (u', v').
-double AreaDensity(const Body& body, const Mapping& mapping, Face face, double up,
-                   double vp) {
+double AreaDensity(const Body& body, const Mapping& mapping, Face face, double up, double vp) {
   const detail::Consts<D2> k = detail::CastConstants<D2>(mapping.constants());
   const UV<D2> s =
       detail::Inverse<D2>(mapping.method(), k, D2::Variable(up, 0), D2::Variable(vp, 1));
@@ -508,11 +549,10 @@ namespace {
 // Integral of the area density over the triangle (a, b, c) of `face`, by the
 // Duffy map P(s, t) = a + s (b - a) + s t (c - b) of the unit square, whose
 // Jacobian s |det(b - a, c - b)| keeps the integrand smooth.
-double TriangleArea(const Body& body, const Mapping& mapping, Face face, UV<double> a,
-                    UV<double> b, UV<double> c) {
+double TriangleArea(const Body& body, const Mapping& mapping, Face face, UV<double> a, UV<double> b,
+                    UV<double> c) {
   const GaussRule& rule = GetGaussRule();
-  const double det =
-      std::fabs((b.u - a.u) * (c.v - b.v) - (b.v - a.v) * (c.u - b.u));
+  const double det = std::fabs((b.u - a.u) * (c.v - b.v) - (b.v - a.v) * (c.u - b.u));
   double sum = 0;
   for (int i = 0; i < kGaussPoints; ++i) {
     const double s = 0.5 * (rule.nodes[i] + 1);
@@ -527,8 +567,8 @@ double TriangleArea(const Body& body, const Mapping& mapping, Face face, UV<doub
 }
 
 // Integral of the area density over [u0, u1] x [v0, v1] of `face`.
-double SquareArea(const Body& body, const Mapping& mapping, Face face, double u0,
-                  double u1, double v0, double v1) {
+double SquareArea(const Body& body, const Mapping& mapping, Face face, double u0, double u1,
+                  double v0, double v1) {
   // QSC is not differentiable across the face diagonals |u'| = |v'|. A
   // dyadic square meets a diagonal only corner to corner: split it there.
   if (mapping.method() == MappingMethod::kQsc && (u0 == v0 || u0 == -v1)) {
@@ -560,9 +600,8 @@ double TileArea(const Body& body, const Mapping& mapping, const TileKey& tile) {
   // over a face, and kinks at u' = 0 or v' = 0 (everitt, nowell) fall on
   // their edges.
   constexpr int kMinQuadratureLevel = 3;
-  const int split = tile.level() >= kMinQuadratureLevel
-                        ? 1
-                        : 1 << (kMinQuadratureLevel - tile.level());
+  const int split =
+      tile.level() >= kMinQuadratureLevel ? 1 : 1 << (kMinQuadratureLevel - tile.level());
   const TileUVBounds b = GetTileUVBounds(tile);
   const double hu = (b.u_max - b.u_min) / split, hv = (b.v_max - b.v_min) / split;
   double total = 0;

@@ -35,8 +35,7 @@ class Region {
 };
 
 double AngleDegrees(const Vec3& a, const Vec3& b) {
-  const double cx = a.y * b.z - a.z * b.y, cy = a.z * b.x - a.x * b.z,
-               cz = a.x * b.y - a.y * b.x;
+  const double cx = a.y * b.z - a.z * b.y, cy = a.z * b.x - a.x * b.z, cz = a.x * b.y - a.y * b.x;
   return detail::Atan2Degrees(std::sqrt(cx * cx + cy * cy + cz * cz),
                               a.x * b.x + a.y * b.y + a.z * b.z);
 }
@@ -44,8 +43,7 @@ double AngleDegrees(const Vec3& a, const Vec3& b) {
 class CapRegion final : public Region {
  public:
   CapRegion(const Body& body, const SphericalCap& cap)
-      : center_(body.GeodeticToDirection(cap.center.lat, cap.center.lon)),
-        radius_(cap.radius) {}
+      : center_(body.GeodeticToDirection(cap.center.lat, cap.center.lon)), radius_(cap.radius) {}
   double Excess(const Vec3& d) const override { return AngleDegrees(d, center_) - radius_; }
   Vec3 InteriorPoint() const override { return center_; }
   std::vector<Vec3> ComplementPoints() const override {
@@ -116,50 +114,70 @@ Vec3 DirectionAt(const Mapping& mapping, Face face, double up, double vp) {
   return FaceUVToDirectionUnnormalized(face, s.u, s.v);
 }
 
-// The smallest (sign = +1) or largest (sign = -1) excess along the tile's
-// boundary, sign included: sampled, then refined by golden-section search
-// around each sampled local minimum.
-double BoundaryExtreme(const Search& s, const TileKey& tile, double sign) {
+// Whether sign * excess comes down to kTolerance somewhere on the tile's
+// boundary (sign = +1: the boundary meets the region; sign = -1: it leaves
+// the region). Each edge is sampled; the interval between two samples is
+// searched for its minimum (golden section; the intervals are short enough
+// for the excess to be unimodal there) unless the excess there cannot reach
+// the tolerance: it changes by at most kLipschitz degrees per degree
+// moved (1 for a cap; for a rectangle the latitude term changes by at most
+// (a/b)^2 <= 1.5625 per degree, and the longitude term lon_out cos(lat) by at
+// most 1 + (pi/180) 180 (a/b)^2 < 6), and the curve between samples is at
+// most kCurveFactor times longer than the angle between them.
+bool BoundaryReaches(const Search& s, const TileKey& tile, double sign) {
   constexpr int kSamples = 16;
   constexpr int kIterations = 40;
+  constexpr double kLipschitz = 6;
+  constexpr double kCurveFactor = 1.5;
   const TileUVBounds b = GetTileUVBounds(tile);
-  const UV<double> corners[5] = {{b.u_min, b.v_max}, {b.u_max, b.v_max}, {b.u_max, b.v_min},
-                                 {b.u_min, b.v_min}, {b.u_min, b.v_max}};
-  double best = INFINITY;
+  const UV<double> corners[5] = {{b.u_min, b.v_max},
+                                 {b.u_max, b.v_max},
+                                 {b.u_max, b.v_min},
+                                 {b.u_min, b.v_min},
+                                 {b.u_min, b.v_max}};
   for (int e = 0; e < 4; ++e) {
     const UV<double> p0 = corners[e], p1 = corners[e + 1];
-    auto f = [&](double t) {
-      const double up = p0.u + t * (p1.u - p0.u), vp = p0.v + t * (p1.v - p0.v);
-      return sign * s.region.Excess(DirectionAt(s.mapping, tile.face(), up, vp));
+    auto direction = [&](double t) {
+      return DirectionAt(s.mapping, tile.face(), p0.u + t * (p1.u - p0.u),
+                         p0.v + t * (p1.v - p0.v));
     };
+    auto f = [&](double t) { return sign * s.region.Excess(direction(t)); };
     double values[kSamples + 1];
+    Vec3 points[kSamples + 1];
     for (int i = 0; i <= kSamples; ++i) {
-      values[i] = f(static_cast<double>(i) / kSamples);
-      best = std::min(best, values[i]);
+      points[i] = direction(static_cast<double>(i) / kSamples);
+      values[i] = sign * s.region.Excess(points[i]);
+      if (values[i] <= kTolerance) return true;
     }
-    if (best <= -kTolerance) return best;
-    for (int i = 0; i <= kSamples; ++i) {
-      const bool local_min = (i == 0 || values[i] <= values[i - 1]) &&
-                             (i == kSamples || values[i] <= values[i + 1]);
-      if (!local_min) continue;
-      double lo = std::max(0, i - 1) / double(kSamples);
-      double hi = std::min(kSamples, i + 1) / double(kSamples);
+    for (int i = 0; i < kSamples; ++i) {
+      // Lower bound of the excess between samples i and i + 1: it falls by
+      // at most kLipschitz per degree from either end.
+      const double reach = kLipschitz * kCurveFactor * AngleDegrees(points[i], points[i + 1]);
+      if (0.5 * (values[i] + values[i + 1] - reach) > kTolerance) continue;
+      double lo = i / double(kSamples), hi = (i + 1) / double(kSamples);
       constexpr double kPhi = 0.6180339887498949;
       double x1 = hi - kPhi * (hi - lo), x2 = lo + kPhi * (hi - lo);
       double f1 = f(x1), f2 = f(x2);
       for (int it = 0; it < kIterations; ++it) {
+        if (std::min(f1, f2) <= kTolerance) return true;
         if (f1 <= f2) {
-          hi = x2; x2 = x1; f2 = f1;
-          x1 = hi - kPhi * (hi - lo); f1 = f(x1);
+          hi = x2;
+          x2 = x1;
+          f2 = f1;
+          x1 = hi - kPhi * (hi - lo);
+          f1 = f(x1);
         } else {
-          lo = x1; x1 = x2; f1 = f2;
-          x2 = lo + kPhi * (hi - lo); f2 = f(x2);
+          lo = x1;
+          x1 = x2;
+          f1 = f2;
+          x2 = lo + kPhi * (hi - lo);
+          f2 = f(x2);
         }
       }
-      best = std::min({best, f1, f2});
+      if (std::min(f1, f2) <= kTolerance) return true;
     }
   }
-  return best;
+  return false;
 }
 
 bool ContainsDirection(const Search& s, const TileKey& tile, const Vec3& d) {
@@ -169,14 +187,14 @@ bool ContainsDirection(const Search& s, const TileKey& tile, const Vec3& d) {
 }
 
 bool Meets(const Search& s, const TileKey& tile) {
-  return ContainsDirection(s, tile, s.region.InteriorPoint()) ||
-         BoundaryExtreme(s, tile, 1) <= kTolerance;
+  return ContainsDirection(s, tile, s.region.InteriorPoint()) || BoundaryReaches(s, tile, 1);
 }
 
 // Whether the tile lies inside the region: its boundary does, and no
 // component of the complement lies inside it.
 bool Inside(const Search& s, const TileKey& tile) {
-  if (-BoundaryExtreme(s, tile, -1) > -kTolerance) return false;
+  // -excess <= kTolerance somewhere: the boundary leaves the region.
+  if (BoundaryReaches(s, tile, -1)) return false;
   for (const Vec3& p : s.region.ComplementPoints()) {
     if (ContainsDirection(s, tile, p)) return false;
   }
@@ -235,8 +253,7 @@ void CheckLatitude(double lat, const char* what) {
 }  // namespace
 
 std::vector<TileKey> TilesCoveringRect(const Body& body, const Mapping& mapping,
-                                       const LatLonRect& rect, int level,
-                                       std::size_t max_tiles) {
+                                       const LatLonRect& rect, int level, std::size_t max_tiles) {
   CheckLatitude(rect.lat_min, "rectangle lat_min");
   CheckLatitude(rect.lat_max, "rectangle lat_max");
   if (rect.lat_min > rect.lat_max) {
@@ -253,8 +270,7 @@ std::vector<TileKey> TilesCoveringRect(const Body& body, const Mapping& mapping,
 }
 
 std::vector<TileKey> TilesCoveringCap(const Body& body, const Mapping& mapping,
-                                      const SphericalCap& cap, int level,
-                                      std::size_t max_tiles) {
+                                      const SphericalCap& cap, int level, std::size_t max_tiles) {
   CheckLatitude(cap.center.lat, "cap centre latitude");
   if (!std::isfinite(cap.center.lon)) {
     throw std::invalid_argument("cap centre longitude must be finite");

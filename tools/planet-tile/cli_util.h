@@ -25,6 +25,8 @@ using Runner = std::function<int()>;
 /// Each subcommand adds itself to `app` and sets `run` when it is chosen.
 void AddAnalyzeCommand(CLI::App& app, Runner& run);
 void AddMapCommand(CLI::App& app, Runner& run);
+void AddQueryCommand(CLI::App& app, Runner& run);
+
 void AddFacesCommand(CLI::App& app, Runner& run);
 
 /// Adds --body NAME (wgs84, sphere, moon, mars, sphere:R, a,b).

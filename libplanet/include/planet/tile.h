@@ -65,6 +65,10 @@ enum class TileCorner : std::uint8_t {
   kBottomLeft,
 };
 
+namespace detail {
+struct TileKeyFactory;  // builds checked keys on the library's hot paths
+}  // namespace detail
+
 /// A tile: (face, level, x, y). Small value type (12 bytes), ordered by id.
 class TileKey {
  public:
@@ -91,14 +95,16 @@ class TileKey {
   /// The text form `F/L/X/Y`.
   std::string ToString() const;
 
-  Face face() const { return face_; }
-  int level() const { return level_; }
+  /// Cube face, 0..5 (coords.h).
+  Face face() const { return static_cast<Face>(face_level_ & 0xFF); }
+  /// Level, 0..kMaxLevel: the face is split into 2^level x 2^level tiles.
+  int level() const { return static_cast<int>(face_level_ >> 8); }
   /// Column, 0 = left; in [0, 2^level).
   std::uint32_t x() const { return x_; }
   /// Row, 0 = top; in [0, 2^level).
   std::uint32_t y() const { return y_; }
   /// Tiles per face side at this level, 2^level.
-  std::uint32_t tiles_per_side() const { return std::uint32_t{1} << level_; }
+  std::uint32_t tiles_per_side() const { return std::uint32_t{1} << level(); }
 
   /// The 64-bit id (layout in the header comment).
   std::uint64_t id() const;
@@ -108,9 +114,9 @@ class TileKey {
 
   /// The tile one level up. Throws std::logic_error at level 0.
   TileKey parent() const;
-  /// The ancestor (or self) at `level` in [0, this->level()]; throws
+  /// The ancestor (or self) at `ancestor_level` in [0, level()]; throws
   /// std::invalid_argument otherwise.
-  TileKey parent(int level) const;
+  TileKey parent(int ancestor_level) const;
   /// Child k in 0..3, in Hilbert (id) order. Throws std::logic_error at
   /// kMaxLevel, std::invalid_argument for k outside 0..3.
   TileKey child(int k) const;
@@ -130,7 +136,10 @@ class TileKey {
   /// existing corner ones in TileCorner order): 8, 7 or (level 0) 4 tiles.
   std::vector<TileKey> AllNeighbors() const;
 
+  /// Keys are equal when face, level, x and y are.
   friend bool operator==(const TileKey& a, const TileKey& b) = default;
+  /// Keys order as their ids: face, then Hilbert position, parents before
+  /// (and ids around) their descendants' as S2CellId orders.
   friend std::strong_ordering operator<=>(const TileKey& a, const TileKey& b) {
     return a.id() <=> b.id();
   }
@@ -138,13 +147,16 @@ class TileKey {
  private:
   struct Unchecked {};
   constexpr TileKey(Unchecked, Face face, int level, std::uint32_t x, std::uint32_t y)
-      : x_(x), y_(y), face_(static_cast<std::uint8_t>(face)),
-        level_(static_cast<std::uint8_t>(level)) {}
-  friend TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level);
+      : x_(x),
+        y_(y),
+        face_level_(static_cast<std::uint32_t>(face) | static_cast<std::uint32_t>(level) << 8) {}
+  friend struct detail::TileKeyFactory;
   std::optional<TileKey> Step(int dx, int dy) const;
 
   std::uint32_t x_ = 0, y_ = 0;
-  std::uint8_t face_ = 0, level_ = 0;
+  // face | level << 8: one word, so that a key is built and returned in
+  // registers (byte fields cost a store-forwarding stall on every return).
+  std::uint32_t face_level_ = 0;
 };
 
 // ---------------------------------------------------------------------------
@@ -154,13 +166,11 @@ class TileKey {
 /// on `body` under `mapping`. lat must lie in [-90, 90], lon be finite
 /// (wrapped); throws std::invalid_argument otherwise. Faces by the edge rule;
 /// u', v' are clamped to [-1, 1] (a mapping may round 1 ulp past an edge).
-FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat,
-                              double lon);
+FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat, double lon);
 /// Steps 5 -> 1: geodetic (lat, lon) in degrees of adjusted (face, u', v')
 /// in [-1, 1]^2; the inverse of LatLonToFaceUV to ~1e-13 degrees (at the
 /// poles the longitude is 0).
-LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping,
-                      const FaceUV<double>& adjusted);
+LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping, const FaceUV<double>& adjusted);
 
 /// Steps 5 -> 7: the level-`level` tile holding adjusted point `adjusted`
 /// (s = 1 or t = 1 go to the last column or row). Throws
@@ -170,8 +180,7 @@ TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level);
 /// Steps 1 -> 7: the tile at `level` that holds geodetic (lat, lon) degrees.
 /// Throws std::invalid_argument for lat outside [-90, 90], non-finite input
 /// or a level outside 0..kMaxLevel. No heap, no GeographicLib.
-TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon,
-                   int level);
+TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon, int level);
 
 /// Layout of a stored tile image (coords.h, step 8).
 struct TileLayout {
@@ -181,6 +190,7 @@ struct TileLayout {
 
 /// A place located in a tile image.
 struct PixelLocation {
+  /// The tile holding the place.
   TileKey tile;
   /// Continuous pixel position in the stored (N + 2B)^2 image, pixel-is-area:
   /// px = (s 2^L - x) N + B, py = (t 2^L - y) N + B, in [B, N + B].
@@ -199,8 +209,8 @@ PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, 
 /// The tile's extent in adjusted coordinates: u' in [u_min, u_max], v' in
 /// [v_min, v_max] (v_max is the top edge).
 struct TileUVBounds {
-  Face face;
-  double u_min, u_max, v_min, v_max;
+  Face face;                          ///< the tile's face
+  double u_min, u_max, v_min, v_max;  ///< in [-1, 1]
 };
 /// The (u', v') extent of `tile` (exact: dyadic fractions).
 TileUVBounds GetTileUVBounds(const TileKey& tile);
@@ -210,8 +220,7 @@ TileUVBounds GetTileUVBounds(const TileKey& tile);
 std::array<Vec3, 4> TileCornerDirections(const TileKey& tile, const Mapping& mapping);
 /// The geodetic (lat, lon) of the tile's corners in degrees, in TileCorner
 /// order (top-left, top-right, bottom-right, bottom-left in image terms).
-std::array<LatLon, 4> TileCorners(const Body& body, const Mapping& mapping,
-                                  const TileKey& tile);
+std::array<LatLon, 4> TileCorners(const Body& body, const Mapping& mapping, const TileKey& tile);
 /// The geodetic (lat, lon) in degrees of the tile's centre: the image of the
 /// centre of its (u', v') square.
 LatLon TileCenter(const Body& body, const Mapping& mapping, const TileKey& tile);
@@ -236,16 +245,16 @@ double TileArea(const Body& body, const Mapping& mapping, const TileKey& tile);
 /// crosses the antimeridian (e.g. 170 .. -170); lon_min = -180, lon_max =
 /// 180 is every longitude. Bounds are closed.
 struct LatLonRect {
-  double lat_min = -90, lat_max = 90;
-  double lon_min = -180, lon_max = 180;
+  double lat_min = -90, lat_max = 90;    ///< degrees, lat_min <= lat_max
+  double lon_min = -180, lon_max = 180;  ///< degrees, any finite values
 };
 
 /// The directions within `radius` degrees (in (0, 180]) of the geocentric
 /// direction of `center` (geodetic degrees): on a sphere, the points within
 /// great-circle distance R * radius (radians) of the centre.
 struct SphericalCap {
-  LatLon center;
-  double radius = 1;
+  LatLon center;      ///< geodetic degrees
+  double radius = 1;  ///< angle from the centre's direction, degrees, (0, 180]
 };
 
 /// The tiles at `level` that intersect `rect`, sorted by id. Every tile that
