@@ -316,11 +316,17 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
   const int x1 = by_tiles ? std::min(spec_.width, x0 + b) : spec_.width;
   const int w = x1 - x0, h = y1 - y0, nc = spec_.channels;
   const std::size_t count = static_cast<std::size_t>(w) * h * nc;
-  std::vector<unsigned char> raw(count * impl.file_type.size());
+  // A tiled read of one block's region goes straight into the block (no
+  // copy, no second set of fresh pages); other reads are cut up below.
+  const bool direct = by_tiles && spec_.type != SampleType::kFloat64;
+  auto block = direct ? std::make_shared<RasterBlock>() : nullptr;
+  std::vector<unsigned char> raw;
+  std::vector<unsigned char>& target = direct ? block->data : raw;
+  target.resize(count * impl.file_type.size());
   bool ok = by_tiles ? impl.input->read_tiles(0, 0, x0, x1, y0, y1, 0, 1, 0, nc, impl.file_type,
-                                              raw.data())
+                                              target.data())
                      : impl.input->read_scanlines(0, 0, y0, y1, 0, 0, nc, impl.file_type,
-                                                  raw.data());
+                                                  target.data());
   if (!ok) {
     std::string why = impl.input->geterror();
     if (why.empty()) why = "read failed";
@@ -352,28 +358,38 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
     }
   }
   const std::size_t sample = stored == SampleType::kUInt8 ? 1 : stored == SampleType::kFloat32 ? 4 : 2;
+  if (direct) {
+    block->x0 = x0;
+    block->y0 = y0;
+    block->width = w;
+    block->height = h;
+    block->channels = nc;
+    block->type = stored;
+    impl.Insert(key, block);
+    return block;
+  }
   const std::vector<unsigned char>& values = raw;
 
   // Cut the decoded region into blocks and insert them all.
   std::shared_ptr<const RasterBlock> wanted;
   for (int cx0 = x0; cx0 < x1; cx0 += b) {
-    auto block = std::make_shared<RasterBlock>();
-    block->x0 = cx0;
-    block->y0 = y0;
-    block->width = std::min(b, x1 - cx0);
-    block->height = h;
-    block->channels = nc;
-    block->type = stored;
-    const std::size_t row_bytes = static_cast<std::size_t>(block->width) * nc * sample;
-    block->data.resize(row_bytes * h);
+    auto piece = std::make_shared<RasterBlock>();
+    piece->x0 = cx0;
+    piece->y0 = y0;
+    piece->width = std::min(b, x1 - cx0);
+    piece->height = h;
+    piece->channels = nc;
+    piece->type = stored;
+    const std::size_t row_bytes = static_cast<std::size_t>(piece->width) * nc * sample;
+    piece->data.resize(row_bytes * h);
     for (int row = 0; row < h; ++row) {
-      std::memcpy(block->data.data() + static_cast<std::size_t>(row) * row_bytes,
+      std::memcpy(piece->data.data() + static_cast<std::size_t>(row) * row_bytes,
                   values.data() + (static_cast<std::size_t>(row) * w + (cx0 - x0)) * nc * sample,
                   row_bytes);
     }
     const long long k = static_cast<long long>(by) * columns + cx0 / b;
-    if (k == key) wanted = block;
-    impl.Insert(k, std::move(block));
+    if (k == key) wanted = piece;
+    impl.Insert(k, std::move(piece));
   }
   return wanted;
 }

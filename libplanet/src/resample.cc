@@ -104,13 +104,15 @@ double CubicWeight(double x) {
   return 0;
 }
 
-// One worker's state: the reader and the chain from image to pixel coords.
+// One worker's state: the reader and the chain from image to pixel coords,
+// for a raster of NC channels.
+template <int NC>
 class Sampler {
  public:
   Sampler(const RasterSource& source, const Body& body, const Mapping& mapping,
           ResampleFilter filter)
       : reader_(source), body_(body), mapping_(mapping), filter_(filter),
-        spec_(source.spec()), nc_(spec_.channels) {}
+        spec_(source.spec()) {}
 
   int period() const { return reader_.period(); }
 
@@ -131,51 +133,55 @@ class Sampler {
     const int cx = FloorInt(x);
     int cy = FloorInt(y);
     if (cy == spec_.height && y <= spec_.height * (1 + 1e-12)) cy = spec_.height - 1;  // lat -90
-    float centre[4];
-    if (!reader_.Get(cx, cy, centre)) return false;
-    if (filter_ == ResampleFilter::kNearest) {
-      std::copy(centre, centre + nc_, out);
-      return true;
-    }
+    if (filter_ == ResampleFilter::kNearest) return reader_.Get(cx, cy, out);
     const double fx = x - 0.5, fy = y - 0.5;
     const int ix = FloorInt(fx), iy = FloorInt(fy);
     const double wx = fx - ix, wy = fy - iy;
-    if (filter_ == ResampleFilter::kBicubic && Bicubic(ix, iy, wx, wy, out)) return true;
-    float p[4][4];
+    if (filter_ == ResampleFilter::kBicubic) {
+      float centre[NC];
+      if (!reader_.Get(cx, cy, centre)) return false;
+      if (Bicubic(ix, iy, wx, wy, out)) return true;
+    }
+    // The four taps; the pixel under (x, y) is one of them.
+    float p[4][NC];
     bool ok[4];
-    // Fast path: all four taps inside the raster and one block.
+    const RasterBlock* b = nullptr;
     if (ix >= 0 && iy >= 0 && ix + 1 < spec_.width && iy + 1 < spec_.height) {
-      const RasterBlock* b = reader_.BlockAt(ix, iy);
-      if (ix + 1 < b->x0 + b->width && iy + 1 < b->y0 + b->height) {
-        const PixelDecoder& src = reader_.decoder();
-        ok[0] = src.Decode(*b, ix, iy, p[0]);
-        ok[1] = src.Decode(*b, ix + 1, iy, p[1]);
-        ok[2] = src.Decode(*b, ix, iy + 1, p[2]);
-        ok[3] = src.Decode(*b, ix + 1, iy + 1, p[3]);
-        if (ok[0] && ok[1] && ok[2] && ok[3]) {
-          for (int c = 0; c < nc_; ++c) {
-            const double top = p[0][c] + wx * (p[1][c] - p[0][c]);
-            const double bottom = p[2][c] + wx * (p[3][c] - p[2][c]);
-            out[c] = static_cast<float>(top + wy * (bottom - top));
-          }
-          return true;
-        }
-      } else {
-        for (int k = 0; k < 4; ++k) ok[k] = reader_.Get(ix + (k & 1), iy + (k >> 1), p[k]);
-      }
+      b = reader_.BlockAt(ix, iy);
+      if (ix + 1 >= b->x0 + b->width || iy + 1 >= b->y0 + b->height) b = nullptr;
+    }
+    if (b) {  // all four inside one block: no wrapping, one lookup
+      const PixelDecoder& d = reader_.decoder();
+      ok[0] = d.DecodeN<NC>(*b, ix, iy, p[0]);
+      ok[1] = d.DecodeN<NC>(*b, ix + 1, iy, p[1]);
+      ok[2] = d.DecodeN<NC>(*b, ix, iy + 1, p[2]);
+      ok[3] = d.DecodeN<NC>(*b, ix + 1, iy + 1, p[3]);
     } else {
       for (int k = 0; k < 4; ++k) ok[k] = reader_.Get(ix + (k & 1), iy + (k >> 1), p[k]);
     }
-    // Some taps missing: renormalise over the valid ones (the centre pixel,
-    // one of them, is valid).
-    double acc[4] = {0, 0, 0, 0}, wsum = 0;
+    if (ok[0] && ok[1] && ok[2] && ok[3]) {
+      for (int c = 0; c < NC; ++c) {
+        const float top = p[0][c] + static_cast<float>(wx) * (p[1][c] - p[0][c]);
+        const float bottom = p[2][c] + static_cast<float>(wx) * (p[3][c] - p[2][c]);
+        out[c] = top + static_cast<float>(wy) * (bottom - top);
+      }
+      return true;
+    }
+    const int centre = (cx - ix) + 2 * (cy - iy);
+    if (centre < 0 || centre > 3 || !ok[centre]) return false;
+    // Some taps missing: renormalise over the valid ones.
+    double acc[NC] = {}, wsum = 0;
     const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
     for (int k = 0; k < 4; ++k) {
       if (!ok[k] || w[k] == 0) continue;
-      for (int c = 0; c < nc_; ++c) acc[c] += w[k] * p[k][c];
+      for (int c = 0; c < NC; ++c) acc[c] += w[k] * p[k][c];
       wsum += w[k];
     }
-    for (int c = 0; c < nc_; ++c) out[c] = static_cast<float>(acc[c] / wsum);
+    if (!(wsum > 0)) {  // the centre tap has weight 0 only at an exact pixel edge
+      for (int c = 0; c < NC; ++c) out[c] = p[centre][c];
+      return true;
+    }
+    for (int c = 0; c < NC; ++c) out[c] = static_cast<float>(acc[c] / wsum);
     return true;
   }
 
@@ -186,10 +192,10 @@ class Sampler {
       kx[k] = CubicWeight(wx - (k - 1));
       ky[k] = CubicWeight(wy - (k - 1));
     }
-    double acc[4] = {0, 0, 0, 0};
+    double acc[NC] = {};
     for (int b = 0; b < 4; ++b) {
       for (int a = 0; a < 4; ++a) {
-        float p[4];
+        float p[NC];
         if (!reader_.Get(ix - 1 + a, iy - 1 + b, p)) return false;
         const double w = kx[a] * ky[b];
         for (int c = 0; c < nc_; ++c) acc[c] += w * p[c];
@@ -204,7 +210,7 @@ class Sampler {
   const Mapping& mapping_;
   ResampleFilter filter_;
   const RasterSpec& spec_;
-  int nc_;
+  static constexpr int nc_ = NC;
 };
 
 constexpr int kChunkRows = 32;
@@ -220,7 +226,8 @@ constexpr int kSpan = 64;
 // runs of 4 that are computed exactly; runs end at the face edges, middle and
 // diagonals. In a global raster x continues across
 // the antimeridian (it may leave [0, period)); PixelReader wraps it back.
-void PixelCoordinateRow(const Sampler& sampler, Face face, double s0, double ds, double t, int n,
+template <typename SamplerType>
+void PixelCoordinateRow(const SamplerType& sampler, Face face, double s0, double ds, double t, int n,
                         double period, double max_error, double* xs, double* ys,
                         std::vector<char>& known) {
   known.assign(static_cast<std::size_t>(n), 0);
@@ -333,9 +340,10 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
   std::mutex error_mutex;
   std::exception_ptr error;
 
-  auto work = [&] {
+  auto work = [&](auto channels) {
+    constexpr int NC = decltype(channels)::value;
     try {
-      Sampler sampler(source, body, mapping, options.filter);
+      Sampler<NC> sampler(source, body, mapping, options.filter);
       const double half_period = sampler.period() / 2.0;
       const int w = grid.width;
       // Pixel coordinates of pixel centres on a lattice one wider than the
@@ -349,9 +357,17 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
       // Which face region a lattice point lies in: the grid's face (0), past
       // one of its edges (1..4), or past a corner (-1, where only three faces
       // meet and UnfoldAdjusted clamps).
-      auto region = [&](int i, int j) {
-        const double s = grid.s0 + (i + 0.5) * grid.step, t = grid.t0 + (j + 0.5) * grid.step;
-        const int rs = s < 0 ? 1 : s > 1 ? 2 : 0, rt = t < 0 ? 3 : t > 1 ? 4 : 0;
+      std::vector<int> column_region(static_cast<std::size_t>(w) + 1);
+      for (int i = 0; i <= w; ++i) {
+        const double s = grid.s0 + (i + 0.5) * grid.step;
+        column_region[i] = s < 0 ? 1 : s > 1 ? 2 : 0;
+      }
+      auto row_region = [&](int j) {
+        const double t = grid.t0 + (j + 0.5) * grid.step;
+        return t < 0 ? 3 : t > 1 ? 4 : 0;
+      };
+      auto region = [&](int i, int rt) {
+        const int rs = column_region[i];
         return rs && rt ? -1 : rs + rt;
       };
       for (int chunk; (chunk = next_chunk.fetch_add(1)) < chunks;) {
@@ -364,15 +380,16 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
         }
         for (int j = j0; j < j1; ++j) {
           float* row = out + static_cast<std::size_t>(j) * w * nc;
+          const int rt_here = row_region(j), rt_next = row_region(j + 1);
           for (int i = 0; i < w; ++i) {
             const std::size_t k = static_cast<std::size_t>(j - j0 + 1) * lw + (i + 1);
             // The pixel's extent in input pixels along its two axes, from
             // the difference to the next pixel centre, or to the previous one
             // where the next lies on another face (so that a border pixel
             // and the neighbouring face's own pixel get the same footprint).
-            const int here = region(i, j);
-            const bool fwd_a = region(i + 1, j) == here && here >= 0;
-            const bool fwd_b = region(i, j + 1) == here && here >= 0;
+            const int here = region(i, rt_here);
+            const bool fwd_a = region(i + 1, rt_here) == here && here >= 0;
+            const bool fwd_b = region(i, rt_next) == here && here >= 0;
             const std::size_t ka = fwd_a ? k + 1 : k - 1, kb = fwd_b ? k + lw : k - lw;
             const double sa = fwd_a ? 1 : -1, sb = fwd_b ? 1 : -1;
             double ax = sa * (xs[ka] - xs[k]), bx = sb * (xs[kb] - xs[k]);
@@ -431,11 +448,19 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
     }
   };
 
+  auto run = [&] {
+    switch (nc) {
+      case 1: work(std::integral_constant<int, 1>{}); break;
+      case 2: work(std::integral_constant<int, 2>{}); break;
+      case 3: work(std::integral_constant<int, 3>{}); break;
+      default: work(std::integral_constant<int, 4>{}); break;
+    }
+  };
   if (threads == 1) {
-    work();
+    run();
   } else {
     std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(work);
+    for (int t = 0; t < threads; ++t) pool.emplace_back(run);
     for (auto& th : pool) th.join();
   }
   if (error) std::rethrow_exception(error);

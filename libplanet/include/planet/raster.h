@@ -140,17 +140,31 @@ struct PixelDecoder {
 
   /// Decodes pixel (x, y) of `block` into out[0..channels); false for no data.
   bool Decode(const RasterBlock& block, int x, int y, float* out) const {
+    switch (channels) {
+      case 1: return DecodeN<1>(block, x, y, out);
+      case 2: return DecodeN<2>(block, x, y, out);
+      case 3: return DecodeN<3>(block, x, y, out);
+      default: return DecodeN<4>(block, x, y, out);
+    }
+  }
+
+  /// Decode for a raster of NC channels (NC == channels).
+  template <int NC>
+  [[gnu::always_inline]] inline bool DecodeN(const RasterBlock& block, int x, int y,
+                                             float* out) const {
     const unsigned char* p = block.PixelBytes(x, y);
-    const int nc = channels;
+    constexpr int nc = NC;
     bool valid = true;
     switch (block.type) {
       case SampleType::kUInt8: {
-        bool all = multi_nodata;
-        for (int c = 0; c < nc; ++c) {
-          out[c] = (alpha && c == nc - 1) ? alpha_lut[p[c]] : lut[p[c]];
-          all = all && p[c] == nodata;
+        // Colour channels through lut (NaN for a one-channel nodata code).
+        for (int c = 0; c < nc; ++c) out[c] = lut[p[c]];
+        if (alpha) out[nc - 1] = alpha_lut[p[nc - 1]];
+        if (multi_nodata) {
+          bool all = true;
+          for (int c = 0; c < nc; ++c) all = all && p[c] == nodata;
+          valid = !all;
         }
-        valid = !all;
         break;
       }
       case SampleType::kUInt16:
