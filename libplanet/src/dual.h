@@ -74,6 +74,10 @@ template <int N> Dual<N> tanh(const Dual<N>& a) {
   const double t = std::tanh(a.v);
   return a.Apply(t, 1 - t * t);
 }
+template <int N> Dual<N> exp(const Dual<N>& a) {
+  const double e = std::exp(a.v);
+  return a.Apply(e, e);
+}
 template <int N> Dual<N> atanh(const Dual<N>& a) {
   return a.Apply(std::atanh(a.v), 1 / (1 - a.v * a.v));
 }

@@ -70,12 +70,25 @@ T AlgebraicInverse(T w, const Consts<T>& k) {
   return w / sqrt(T(1) + k.c * k.c * (T(1) - w * w));
 }
 
+// tanh(x): glibc's tanh costs ~35 ns; for |x| >= 0.25 the form
+// 1 - 2 / (exp(2|x|) + 1) has no cancellation (the result is >= 0.24) and
+// costs one exp. Below, the library tanh keeps full relative precision.
+template <typename T>
+T Tanh(T x) {
+  using std::exp;
+  using std::fabs;
+  using std::tanh;
+  const T a = fabs(x);
+  if (a < T(0.25)) return tanh(x);
+  const T r = T(1) - T(2) / (exp(T(2) * a) + T(1));
+  return x < T(0) ? -r : r;
+}
+
 // The logistic sigmoid (2e^c + 2)/(e^c - 1) (1/(1 + e^-cw) - 1/2) equals
 // tanh(cw/2)/tanh(c/2): it is the tanh method with c/2.
 template <typename T>
 T LogisticForward(T w, const Consts<T>& k) {
-  using std::tanh;
-  return tanh(T(0.5) * k.c * w) / k.k1;  // k1 = tanh(c/2)
+  return Tanh(T(0.5) * k.c * w) / k.k1;  // k1 = tanh(c/2)
 }
 template <typename T>
 T LogisticInverse(T w, const Consts<T>& k) {
@@ -85,8 +98,7 @@ T LogisticInverse(T w, const Consts<T>& k) {
 
 template <typename T>
 T TanhForward(T w, const Consts<T>& k) {
-  using std::tanh;
-  return tanh(k.c * w) / k.k1;  // k1 = tanh(c)
+  return Tanh(k.c * w) / k.k1;  // k1 = tanh(c)
 }
 template <typename T>
 T TanhInverse(T w, const Consts<T>& k) {
