@@ -51,34 +51,34 @@ void WriteWithOiio(const std::string& path, const std::string& format_hint,
   RenameIntoPlace(tmp, path);
 }
 
-}  // namespace
-
 // A first guess of the code for each of 2^16 equal steps of linear light;
 // a step is narrower than the gap between two decision levels (the smallest,
 // near 0, is 1 / (255 * 12.92) = 3e-4 > 2^-16), so the guess is off by at
 // most one code and one comparison corrects it.
-const std::vector<std::uint8_t>& SrgbGuess() {
-  static const std::vector<std::uint8_t> guess = [] {
+struct SrgbEncoder {
+  std::array<float, 256> levels{};  // levels[k]: decision level above code k (1 past the top)
+  std::vector<std::uint8_t> guess = std::vector<std::uint8_t>(65537);
+  SrgbEncoder() {
     const auto& l = SrgbDecisionLevels();
-    std::vector<std::uint8_t> g(65537);
-    for (std::size_t i = 0; i < g.size(); ++i) {
+    std::copy(l.begin(), l.end(), levels.begin());
+    levels[255] = 2.0f;
+    for (std::size_t i = 0; i < guess.size(); ++i) {
       const float v = static_cast<float>(i / 65536.0);
-      g[i] = static_cast<std::uint8_t>(std::upper_bound(l.begin(), l.end(), v) - l.begin());
+      guess[i] = static_cast<std::uint8_t>(std::upper_bound(l.begin(), l.end(), v) - l.begin());
     }
-    return g;
-  }();
-  return guess;
-}
+  }
+  std::uint8_t operator()(float linear) const {
+    if (!(linear > 0)) return 0;
+    if (linear >= 1) return 255;
+    const std::uint8_t code = guess[static_cast<std::size_t>(linear * 65536.0f)];
+    return static_cast<std::uint8_t>(code + (linear >= levels[code]));
+  }
+};
+const SrgbEncoder kSrgb;
 
-std::uint8_t LinearToSrgb8(float linear) {
-  if (!(linear > 0)) return 0;
-  if (linear >= 1) return 255;
-  static const auto& levels = SrgbDecisionLevels();
-  static const auto& guess = SrgbGuess();
-  std::uint8_t code = guess[static_cast<std::size_t>(linear * 65536.0f)];
-  if (code < 255 && linear >= levels[code]) ++code;
-  return code;
-}
+}  // namespace
+
+std::uint8_t LinearToSrgb8(float linear) { return kSrgb(linear); }
 
 std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channels, bool srgb) {
   const std::size_t n = values.size() / channels;
@@ -86,7 +86,7 @@ std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channel
   const bool alpha = channels == 2 || channels == 4;
   const int colours = alpha ? channels - 1 : channels;
   auto encode = [srgb](float v) -> std::uint8_t {
-    if (srgb) return LinearToSrgb8(v);
+    if (srgb) return kSrgb(v);
     return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255));
   };
   for (std::size_t i = 0; i < n; ++i) {

@@ -277,6 +277,10 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   d.float_nodata = spec.nodata.has_value() && spec.type == SampleType::kFloat32;
   d.nodata = spec.nodata.value_or(0);
   d.nodata_f = static_cast<float>(d.nodata);
+  d.lut_always_valid =
+      d.lut && !d.multi_nodata &&
+      std::none_of(impl.lut.begin(), impl.lut.end(), [](float v) { return std::isnan(v); }) &&
+      std::none_of(impl.alpha_lut.begin(), impl.alpha_lut.end(), [](float v) { return std::isnan(v); });
   d.scale = static_cast<float>(spec.scale);
   d.offset = static_cast<float>(spec.offset);
 

@@ -42,15 +42,16 @@ class PixelReader {
   int period() const { return period_; }
 
   // The block holding in-range pixel (i, j) (0 <= i < width, 0 <= j < height).
-  const RasterBlock* BlockAt(int i, int j) {
-    const long long key = static_cast<long long>(j >> shift_) * columns_ + (i >> shift_);
-    for (const Slot& s : slots_) {
-      if (s.key == key) return s.block.get();
+  // A direct-mapped table of this thread's recent blocks keeps most lookups
+  // away from the shared cache (its lock and reference counts).
+  [[gnu::always_inline]] const RasterBlock* BlockAt(int i, int j) {
+    const int bx = i >> shift_, by = j >> shift_;
+    const long long key = static_cast<long long>(by) * columns_ + bx;
+    Slot& s = slots_[((by & 15) << 4) | (bx & 15)];
+    if (s.key != key) [[unlikely]] {
+      s.block = source_.Block(i, j);
+      s.key = key;
     }
-    Slot& s = slots_[next_];
-    next_ = (next_ + 1) % kSlots;
-    s.block = source_.Block(i, j);
-    s.key = key;
     return s.block.get();
   }
 
@@ -81,7 +82,7 @@ class PixelReader {
   const PixelDecoder& decoder() const { return decoder_; }
 
  private:
-  static constexpr int kSlots = 8;
+  static constexpr int kSlots = 256;
   struct Slot {
     long long key = -1;
     std::shared_ptr<const RasterBlock> block;
@@ -92,8 +93,7 @@ class PixelReader {
   PixelDecoder decoder_;
   int period_;
   bool north_pole_ = false, south_pole_ = false;
-  Slot slots_[kSlots];
-  int next_ = 0;
+  std::vector<Slot> slots_ = std::vector<Slot>(kSlots);
 };
 
 // Keys' cubic convolution kernel with a = -0.5 (Catmull-Rom).
@@ -130,16 +130,17 @@ class Sampler {
   // The filtered value at raster pixel coordinates (x, y) into out[0..nc);
   // false where the pixel under (x, y) is not valid.
   bool Sample(double x, double y, float* out) {
-    const int cx = FloorInt(x);
-    int cy = FloorInt(y);
-    if (cy == spec_.height && y <= spec_.height * (1 + 1e-12)) cy = spec_.height - 1;  // lat -90
-    if (filter_ == ResampleFilter::kNearest) return reader_.Get(cx, cy, out);
+    if (filter_ == ResampleFilter::kNearest) {
+      int cy = FloorInt(y);
+      if (cy == spec_.height && y <= spec_.height * (1 + 1e-12)) cy = spec_.height - 1;  // lat -90
+      return reader_.Get(FloorInt(x), cy, out);
+    }
     const double fx = x - 0.5, fy = y - 0.5;
     const int ix = FloorInt(fx), iy = FloorInt(fy);
     const double wx = fx - ix, wy = fy - iy;
     if (filter_ == ResampleFilter::kBicubic) {
       float centre[NC];
-      if (!reader_.Get(cx, cy, centre)) return false;
+      if (!reader_.Get(FloorInt(x), CentreRow(y), centre)) return false;
       if (Bicubic(ix, iy, wx, wy, out)) return true;
     }
     // The four taps; the pixel under (x, y) is one of them.
@@ -149,6 +150,22 @@ class Sampler {
     if (ix >= 0 && iy >= 0 && ix + 1 < spec_.width && iy + 1 < spec_.height) {
       b = reader_.BlockAt(ix, iy);
       if (ix + 1 >= b->x0 + b->width || iy + 1 >= b->y0 + b->height) b = nullptr;
+    }
+    if (b && b->type == SampleType::kUInt8 && reader_.decoder().lut_always_valid &&
+        !reader_.decoder().alpha) {
+      // The common imagery case: 8-bit, no alpha, no nodata: all four taps
+      // valid, decoded by table from one base pointer.
+      const float* lut = reader_.decoder().lut;
+      const unsigned char* p00 = b->PixelBytes(ix, iy);
+      const std::size_t row = static_cast<std::size_t>(b->width) * NC;
+      const float fwx = static_cast<float>(wx), fwy = static_cast<float>(wy);
+      for (int c = 0; c < NC; ++c) {
+        const float v00 = lut[p00[c]], v10 = lut[p00[NC + c]];
+        const float v01 = lut[p00[row + c]], v11 = lut[p00[row + NC + c]];
+        const float top = v00 + fwx * (v10 - v00), bottom = v01 + fwx * (v11 - v01);
+        out[c] = top + fwy * (bottom - top);
+      }
+      return true;
     }
     if (b) {  // all four inside one block: no wrapping, one lookup
       const PixelDecoder& d = reader_.decoder();
@@ -167,7 +184,7 @@ class Sampler {
       }
       return true;
     }
-    const int centre = (cx - ix) + 2 * (cy - iy);
+    const int centre = (FloorInt(x) - ix) + 2 * (CentreRow(y) - iy);
     if (centre < 0 || centre > 3 || !ok[centre]) return false;
     // Some taps missing: renormalise over the valid ones.
     double acc[NC] = {}, wsum = 0;
@@ -186,6 +203,13 @@ class Sampler {
   }
 
  private:
+  // The row of the pixel under y; y = height exactly (latitude -90 at the
+  // south edge) belongs to the last row.
+  int CentreRow(double y) const {
+    const int cy = FloorInt(y);
+    return cy == spec_.height && y <= spec_.height * (1 + 1e-12) ? spec_.height - 1 : cy;
+  }
+
   bool Bicubic(int ix, int iy, double wx, double wy, float* out) {
     double kx[4], ky[4];
     for (int k = 0; k < 4; ++k) {
@@ -275,10 +299,23 @@ void PixelCoordinateRow(const SamplerType& sampler, Face face, double s0, double
       self(self, m, b);
       return;
     }
+    // Accepted: evaluate the quadratic as A + B f + C f^2 (coefficients once
+    // per run, no division per pixel).
+    auto coefficients = [&](double va, double vm, double vb, double* A, double* B, double* C) {
+      // Through (0, va), (fm, vm), (1, vb).
+      *A = va;
+      *C = ((vm - va) / fm - (vb - va)) / (fm - 1);
+      *B = (vb - va) - *C;
+    };
+    double ax, bx, cx, ay, by, cy;
+    coefficients(xs[a], xm, xb, &ax, &bx, &cx);
+    coefficients(ys[a], ys[m], ys[b], &ay, &by, &cy);
+    const double inv = 1.0 / (b - a);
     for (int i = a + 1; i < b; ++i) {
       if (known[i]) continue;
-      xs[i] = quad(i, xs[a], xm, xb);
-      ys[i] = quad(i, ys[a], ys[m], ys[b]);
+      const double f = (i - a) * inv;
+      xs[i] = ax + f * (bx + f * cx);
+      ys[i] = ay + f * (by + f * cy);
     }
   };
   // Runs never straddle the places where the coordinates have kinks or

@@ -137,6 +137,9 @@ struct PixelDecoder {
   double nodata = 0;
   float nodata_f = 0;
   float scale = 1, offset = 0;
+  /// 8/16-bit samples whose lut never gives NaN and no multi-channel nodata:
+  /// every pixel is valid and decodes by table alone.
+  bool lut_always_valid = false;
 
   /// Decodes pixel (x, y) of `block` into out[0..channels); false for no data.
   bool Decode(const RasterBlock& block, int x, int y, float* out) const {
