@@ -167,6 +167,37 @@ class Sampler {
       }
       return true;
     }
+    if constexpr (NC == 1) {
+      // One-channel elevation: four values from one base pointer; any NaN
+      // (no data) goes the general way below.
+      if (b && (b->type != SampleType::kUInt8) && !reader_.decoder().float_nodata &&
+          !reader_.decoder().multi_nodata) {
+        const unsigned char* p00 = b->PixelBytes(ix, iy);
+        const std::size_t row = static_cast<std::size_t>(b->width);
+        float v[4];
+        if (b->type == SampleType::kFloat32) {
+          const float* f = reinterpret_cast<const float*>(p00);
+          const PixelDecoder& d = reader_.decoder();
+          v[0] = f[0] * d.scale + d.offset;
+          v[1] = f[1] * d.scale + d.offset;
+          v[2] = f[row] * d.scale + d.offset;
+          v[3] = f[row + 1] * d.scale + d.offset;
+        } else {
+          const std::uint16_t* q = reinterpret_cast<const std::uint16_t*>(p00);
+          const float* lut = reader_.decoder().lut;
+          v[0] = lut[q[0]];
+          v[1] = lut[q[1]];
+          v[2] = lut[q[row]];
+          v[3] = lut[q[row + 1]];
+        }
+        if (v[0] - v[0] == 0 && v[1] - v[1] == 0 && v[2] - v[2] == 0 && v[3] - v[3] == 0) {
+          const float fwx = static_cast<float>(wx), fwy = static_cast<float>(wy);
+          const float top = v[0] + fwx * (v[1] - v[0]), bottom = v[2] + fwx * (v[3] - v[2]);
+          out[0] = top + fwy * (bottom - top);
+          return true;
+        }
+      }
+    }
     if (b) {  // all four inside one block: no wrapping, one lookup
       const PixelDecoder& d = reader_.decoder();
       ok[0] = d.DecodeN<NC>(*b, ix, iy, p[0]);
