@@ -82,6 +82,8 @@ for kind in rgb dem; do
   echo "|---|---:|---:|---:|---:|"
   ours $kind.tif ours-$kind "${extra[@]}"
   row "planet-tile faces (qsc, bilinear, max coordinate error 0.01 px)" ours-$kind.time
+  ours $kind.tif ours-small-$kind --cache-mb 64 "${extra[@]}"
+  row "planet-tile faces --cache-mb 64 (smaller input cache)" ours-small-$kind.time
   ours $kind.tif ours-exact-$kind --max-error 0 "${extra[@]}"
   row "planet-tile faces --max-error 0 (exact chain at every pixel)" ours-exact-$kind.time
   gdal_faces $kind.tif 0 gdal-exact-$kind

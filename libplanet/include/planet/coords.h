@@ -53,7 +53,9 @@
 //  5. (face, u', v'): adjusted coordinates of the chosen mapping (mapping.h),
 //     u', v' in [-1, 1]. The mapping moves points within a face and keeps the
 //     face's edges and corners fixed; the gnomonic mapping is the identity.
-//     Tiles and pixels are regular grids in (u', v').
+//     Tiles and pixels are regular grids in (u', v'). A grid that reaches past
+//     a face edge (a tile border) continues on the neighbouring face:
+//     UnfoldAdjusted (below) folds such a point over the cube edge.
 //
 //  6. (face, s, t): image coordinates of a face, s, t in [0, 1]:
 //     s = (u' + 1) / 2 grows to the right, t = (1 - v') / 2 grows downwards
