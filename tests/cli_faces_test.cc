@@ -8,6 +8,7 @@
 #include <fstream>
 
 #include "cli_test_util.h"
+#include "temp_dir.h"
 
 namespace planet {
 namespace {
@@ -15,16 +16,8 @@ namespace {
 namespace fs = std::filesystem;
 using testing::RunPlanetTile;
 
-class CliFaces : public ::testing::Test {
+class CliFaces : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("planet_cli_faces_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& n) const { return (dir_ / n).string(); }
   // Nothing but what the test made itself is left in the directory.
   std::vector<std::string> Entries() const {
     std::vector<std::string> e;
@@ -32,7 +25,6 @@ class CliFaces : public ::testing::Test {
     std::sort(e.begin(), e.end());
     return e;
   }
-  fs::path dir_;
 };
 
 TEST_F(CliFaces, WritesSixElevationFaces) {

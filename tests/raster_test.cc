@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "temp_dir.h"
 #include "test_geotiff.h"
 
 namespace planet {
@@ -17,17 +18,8 @@ namespace fs = std::filesystem;
 using testing::TestTiff;
 using testing::WriteTestTiff;
 
-class RasterTest : public ::testing::Test {
+class RasterTest : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("planet_raster_test_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
-
   // An 8 x 4 float raster, value = 10 * row + column.
   TestTiff Small() const {
     TestTiff t;
@@ -44,7 +36,6 @@ class RasterTest : public ::testing::Test {
     }
     return "no error";
   }
-  fs::path dir_;
 };
 
 TEST_F(RasterTest, ReadsTheShippedEtopo5) {

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "planet/image_io.h"
+#include "temp_dir.h"
 #include "test_geotiff.h"
 
 namespace planet {
@@ -29,17 +30,8 @@ double Field(double lat, double lon) {
   return 1000 * (x * x - y * z) + 500 * z + 300 * x * y;
 }
 
-class ResampleTest : public ::testing::Test {
+class ResampleTest : public testing::TempDirTest {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("planet_resample_test_" + std::to_string(getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-  std::string Path(const std::string& name) const { return (dir_ / name).string(); }
-
   // The field sampled at pixel centres of a global w x h float raster.
   std::string FieldRaster(int w, int h) {
     TestTiff t;
@@ -57,7 +49,6 @@ class ResampleTest : public ::testing::Test {
     WriteTestTiff(path, t);
     return path;
   }
-  fs::path dir_;
 };
 
 // The lat/lon of output pixel (i, j) of `grid`, through the library's chain.
