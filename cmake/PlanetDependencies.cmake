@@ -5,9 +5,10 @@ find_package(Threads REQUIRED)
 pkg_check_modules(GeographicLib REQUIRED IMPORTED_TARGET geographiclib)
 include(${CMAKE_CURRENT_LIST_DIR}/PlanetImageDependencies.cmake)
 
+# nlohmann_json: header-only, used inside the library (manifests) too.
+find_package(nlohmann_json 3 CONFIG REQUIRED)
 if(PLANET_BUILD_TOOLS OR PLANET_BUILD_TESTS)
   find_package(CLI11 CONFIG REQUIRED)
-  find_package(nlohmann_json 3 CONFIG REQUIRED)
 endif()
 if(PLANET_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)

@@ -9,6 +9,9 @@ add_library(planet
   src/tile_cover.cc
   src/resample.cc
   src/image_io.cc
+  src/tile_codec.cc
+  src/store.cc
+  src/pyramid.cc
 )
 add_library(planet::planet ALIAS planet)
 set_target_properties(planet PROPERTIES EXPORT_NAME planet OUTPUT_NAME planet)
@@ -20,7 +23,8 @@ target_compile_features(planet PUBLIC cxx_std_20)
 # them on, or a bad runtime format string aborts the process.
 target_compile_definitions(planet PRIVATE FMT_EXCEPTIONS=1)
 target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>
-  PkgConfig::GeographicLib OpenImageIO::OpenImageIO planet_geotiff Threads::Threads)
+  PkgConfig::GeographicLib OpenImageIO::OpenImageIO planet_geotiff Threads::Threads
+  PNG::PNG ZLIB::ZLIB SQLite::SQLite3 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 install(TARGETS planet EXPORT libplanetTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

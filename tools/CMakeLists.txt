@@ -6,6 +6,10 @@ add_executable(planet-tile
   planet-tile/cmd_map.cc
   planet-tile/cmd_faces.cc
   planet-tile/cmd_query.cc
+  planet-tile/cmd_build.cc
+  planet-tile/cmd_info.cc
+  planet-tile/cmd_verify.cc
+  planet-tile/cmd_sample.cc
 )
 target_link_libraries(planet-tile PRIVATE planet::planet planet_warnings
   CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -8,6 +8,7 @@
 
 #include "cli_util.h"
 #include "planet/body.h"
+#include "planet/store.h"
 #include "planet/tile.h"
 
 namespace planet::cli {
@@ -15,6 +16,7 @@ namespace {
 
 struct QueryOptions {
   std::optional<std::string> lat, lon, level, tile;
+  std::optional<std::string> pyramid;  // take body, mapping and layout from it
   std::string method = "gnomonic";  // the library's default, Mapping()
   std::optional<double> param;
   std::string body = "wgs84";
@@ -136,17 +138,23 @@ int RunQuery(const QueryOptions& o) {
   if (!by_place && !o.tile) {
     throw UsageError("give --lat, --lon and --level, or --tile F/L/X/Y");
   }
-  if (by_place && !(o.lat && o.lon && o.level)) {
+  if (o.pyramid && !by_place) {
+    throw UsageError("--pyramid locates a place: give --lat and --lon (and optionally --level)");
+  }
+  if (by_place && !(o.lat && o.lon && (o.level || o.pyramid))) {
     throw UsageError(std::string("missing ") +
                      (!o.lat   ? "--lat"
                       : !o.lon ? "--lon"
                                : "--level") +
                      ": a place needs --lat, --lon and --level");
   }
-  const Mapping mapping = MappingFromOptions(o.method, o.param);
+  std::unique_ptr<TileStore> store;
+  if (o.pyramid) store = TileStore::Open(*o.pyramid);
+  const Mapping mapping =
+      store ? store->manifest().GetMapping() : MappingFromOptions(o.method, o.param);
   Body body;
   try {
-    body = Body::Parse(o.body);
+    body = store ? store->manifest().GetBody() : Body::Parse(o.body);
   } catch (const std::invalid_argument& e) {
     throw UsageError(std::string("--body: ") + e.what());
   }
@@ -166,15 +174,38 @@ int RunQuery(const QueryOptions& o) {
     if (lat < -90 || lat > 90) {
       throw UsageError("--lat " + *o.lat + " is outside [-90, 90] degrees");
     }
-    const int level = IntegerIn("--level", *o.level, 0, TileKey::kMaxLevel);
-    const TileLayout layout{IntegerIn("--tile-size", o.tile_size, 1, 65536),
-                            IntegerIn("--border", o.border, 0, 65536)};
+    int level = 0;
+    TileLayout layout;
+    if (store) {
+      const PyramidManifest& m = store->manifest();
+      level = o.level ? IntegerIn("--level", *o.level, m.min_level, m.max_level) : m.max_level;
+      layout = m.format.layout;
+    } else {
+      level = IntegerIn("--level", *o.level, 0, TileKey::kMaxLevel);
+      layout = {IntegerIn("--tile-size", o.tile_size, 1, 65536),
+                IntegerIn("--border", o.border, 0, 65536)};
+    }
     const PixelLocation p = LocatePixel(body, mapping, lat, lon, level, layout);
     j = TileJson(body, mapping, p.tile);
     j["query"] = LatLonJson({lat, WrapLongitude(lon)});
     j["pixel"] = nlohmann::json::array({p.px, p.py});
     j["tile_size"] = layout.tile_size;
     j["border"] = layout.border;
+    if (store) {
+      const bool present = store->ReadBytes(p.tile).has_value();
+      nlohmann::json pj;
+      pj["pyramid"] = *o.pyramid;
+      pj["format"] = StoreFormatName(store->format());
+      pj["present"] = present;
+      pj["path"] = store->format() == StoreFormat::kDirectory
+                       ? nlohmann::json(DirectoryTilePath(p.tile, store->manifest().format))
+                       : nlohmann::json();
+      pj["id"] = p.tile.id();
+      // Position in the stored image, border included (pixel-is-area).
+      pj["pixel"] = nlohmann::json::array({p.px, p.py});
+      pj["stored_size"] = store->manifest().format.stored_size();
+      j["pyramid"] = pj;
+    }
   }
   j["method"] = mapping.ToString();
   j["body"] = body.ToString();
@@ -196,6 +227,15 @@ int RunQuery(const QueryOptions& o) {
                     j["pixel"][0].get<double>(), j["pixel"][1].get<double>(),
                     j["tile_size"].get<int>(), j["border"].get<int>());
       out += buf;
+    }
+    if (j.contains("pyramid")) {
+      const auto& pj = j["pyramid"];
+      out += "pyramid   " + pj["pyramid"].get<std::string>() + " (" +
+             pj["format"].get<std::string>() + "), tile " +
+             (pj["present"].get<bool>() ? "present" : "absent") +
+             (pj["path"].is_null() ? std::string(", key id ") + std::to_string(pj["id"].get<std::uint64_t>())
+                                   : ", path " + pj["path"].get<std::string>()) +
+             "\n";
     }
   }
   std::fwrite(out.data(), 1, out.size(), stdout);
@@ -233,6 +273,12 @@ void AddQueryCommand(CLI::App& app, Runner& run) {
   cmd->add_option("--border", opts->border, "Border pixels on each side, B (place queries)")
       ->type_name("B")
       ->capture_default_str();
+  cmd->add_option("--pyramid", opts->pyramid,
+                  "A pyramid (directory or archive): body, mapping, tile size and border come "
+                  "from its manifest, --level defaults to its deepest, and the output adds the "
+                  "tile's place in it (pyramid: format, present, path relative to a directory "
+                  "pyramid, id, pixel including the border)")
+      ->type_name("PYRAMID");
   cmd->add_flag("--json", opts->json,
                 "Print JSON: face, level, x, y, key, id (a number) and id_hex (a string, "
                 "exact in JavaScript), corners, center, area_m2, parent, children, "

@@ -15,6 +15,10 @@ int main(int argc, char** argv) {
   planet::cli::AddMapCommand(app, run);
   planet::cli::AddFacesCommand(app, run);
   planet::cli::AddQueryCommand(app, run);
+  planet::cli::AddBuildCommand(app, run);
+  planet::cli::AddInfoCommand(app, run);
+  planet::cli::AddVerifyCommand(app, run);
+  planet::cli::AddSampleCommand(app, run);
 
   // A first word that is neither an option nor a subcommand is a typo of a
   // command: say so (CLI11 alone would only say that one is required).

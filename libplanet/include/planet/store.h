@@ -1,0 +1,245 @@
+// libplanet: tile stores, the formats a pyramid is kept in (docs/formats.md).
+//
+// A pyramid is a set of tiles (tile.h) of one TileFormat, described by a
+// PyramidManifest, kept either as a directory tree (one file per tile plus
+// manifest.json) or as a single-file SQLite archive (a table of tiles keyed
+// by the 64-bit tile id, a table of metadata). This place knows how tile
+// bytes are encoded and decoded and how they are stored and found; it knows
+// nothing of rasters or resampling (pyramid.h makes the tiles).
+//
+// Readers open either format behind one interface, TileStore. Writers
+// (TileWriter) write into a staging location so that an interrupted build
+// never leaves a tile that looks complete but is not, and can be resumed:
+// a directory writer writes each tile file atomically (temporary file, then
+// rename); the archive writer commits tiles in SQLite transactions and packs
+// them, sorted by id, into the final file at the end (so that the file's
+// bytes do not depend on the order tiles were produced in).
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "planet/tile.h"
+
+namespace planet {
+
+/// The version of docs/formats.md that this library writes and reads.
+inline constexpr int kPyramidFormatVersion = 1;
+
+/// What one stored sample is.
+enum class TileDataType : std::uint8_t {
+  kRgba8,    ///< imagery: 4 channels of 8 bits, colour sRGB (or linear) codes, alpha 0 = no data
+  kFloat32,  ///< elevation: one float32 channel in the data's units, NaN = no data
+  kInt16,    ///< elevation: one int16 channel, value = code * scale + offset, -32768 = no data
+};
+
+/// How a tile's samples are turned into bytes.
+enum class TileEncoding : std::uint8_t {
+  kPng,      ///< PNG: RGBA 8-bit (kRgba8) or grey 16-bit (kInt16, code + 32768)
+  kRaw,      ///< float32 little-endian samples, rows top to bottom, no header
+  kDeflate,  ///< kRaw's bytes compressed as one zlib (RFC 1950) stream
+};
+
+/// "rgba8", "float32", "int16".
+const char* TileDataTypeName(TileDataType type);
+/// The type called `name`, if any.
+std::optional<TileDataType> ParseTileDataType(std::string_view name);
+/// "png", "raw", "deflate".
+const char* TileEncodingName(TileEncoding encoding);
+/// The encoding called `name`, if any.
+std::optional<TileEncoding> ParseTileEncoding(std::string_view name);
+
+/// The layout and sample format of every tile of a pyramid.
+struct TileFormat {
+  TileLayout layout;                          ///< N interior pixels, B border pixels
+  TileDataType type = TileDataType::kFloat32;
+  TileEncoding encoding = TileEncoding::kDeflate;
+  double scale = 1, offset = 0;               ///< kInt16 only: value = code * scale + offset
+
+  /// Stored pixels per side, N + 2B.
+  int stored_size() const { return layout.tile_size + 2 * layout.border; }
+  /// Channels per stored pixel: 4 for kRgba8, else 1.
+  int channels() const { return type == TileDataType::kRgba8 ? 4 : 1; }
+  /// Samples of one decoded tile, stored_size()^2 * channels().
+  std::size_t sample_count() const {
+    return static_cast<std::size_t>(stored_size()) * stored_size() * channels();
+  }
+  /// Whether `encoding` can hold `type` (png: rgba8, int16; raw, deflate:
+  /// float32).
+  bool valid() const;
+  /// The file name extension of a tile in a directory pyramid: "png",
+  /// "f32", "f32z".
+  const char* extension() const;
+};
+
+/// The smallest and largest valid value of an elevation tile (all its stored
+/// pixels, border included, as stored: after int16 quantisation), the data's
+/// units; NaN, NaN for a tile with no valid pixel.
+struct TileValueRange {
+  float min = 0, max = 0;
+};
+
+/// One tile's encoded bytes and value range.
+struct EncodedTile {
+  std::vector<std::uint8_t> bytes;
+  TileValueRange range;  ///< elevation only; NaN for imagery
+};
+
+/// Encodes an elevation tile: `values` holds format.sample_count() floats
+/// (stored_size^2, rows top to bottom, NaN = no data). int16 rounds
+/// (value - offset) / scale to the nearest code, clamped to [-32767, 32767].
+/// Deterministic: the same values give the same bytes. Throws
+/// std::invalid_argument for a wrong size or an imagery format.
+EncodedTile EncodeElevationTile(const TileFormat& format, std::span<const float> values);
+
+/// Encodes an imagery tile from RGBA8 pixels (stored_size^2 * 4 bytes).
+/// Throws std::invalid_argument for a wrong size or a non-imagery format.
+EncodedTile EncodeImageryTile(const TileFormat& format, std::span<const std::uint8_t> rgba);
+
+/// The value range EncodeElevationTile would record, without encoding.
+TileValueRange ElevationTileRange(const TileFormat& format, std::span<const float> values);
+
+/// A decoded tile: format.sample_count() floats, channel-interleaved, rows
+/// top to bottom. Elevation in its units (NaN = no data); imagery as the 8-bit
+/// codes 0..255 (exact), alpha last.
+struct TileImage {
+  int size = 0;      ///< stored pixels per side
+  int channels = 0;  ///< 1 or 4
+  std::vector<float> values;
+  /// Channel `c` of stored pixel (i, j).
+  float at(int i, int j, int c = 0) const {
+    return values[(static_cast<std::size_t>(j) * size + i) * channels + c];
+  }
+};
+
+/// Decodes tile bytes of `format`. Throws InputError (raster.h) naming
+/// `what` when the bytes are not a valid tile of that format.
+TileImage DecodeTile(const TileFormat& format, std::span<const std::uint8_t> bytes,
+                     const std::string& what);
+
+/// Tiles at one level, for the manifest.
+struct LevelInfo {
+  int level = 0;
+  std::uint64_t tiles = 0;
+};
+
+/// Everything a reader needs to know about a pyramid (docs/formats.md,
+/// "Manifest"). Written as JSON by ToJson with a fixed key order and no
+/// timestamps, so that equal pyramids have equal manifests.
+struct PyramidManifest {
+  int format_version = kPyramidFormatVersion;
+  std::string body = "wgs84";        ///< Body::ToString(), re-readable by Body::Parse
+  std::string mapping = "qsc";       ///< MappingMethodInfo::name
+  std::optional<double> mapping_param;  ///< the method's parameter c, if it has one
+  TileFormat format;
+  int min_level = 0, max_level = 0;
+  std::string kind = "elevation";    ///< "elevation" or "imagery"
+  bool srgb = false;                 ///< imagery colour codes are sRGB-encoded
+  /// Elevation: smallest and largest valid value over all tiles (NaN, NaN if
+  /// none); imagery: unused.
+  double value_min = 0, value_max = 0;
+  /// The input's lat/lon extent in degrees, and whether it covers the whole
+  /// body (then every tile of every level is present).
+  double west = -180, south = -90, east = 180, north = 90;
+  bool global = true;
+  std::vector<LevelInfo> levels;     ///< min_level..max_level, in order
+  std::string input_name;            ///< the input file's name (no directory)
+  std::uint64_t input_size = 0;      ///< bytes
+  std::string input_crc32;           ///< zlib CRC-32 of the input's bytes, 8 hex digits
+  /// The build's options, as JSON text (an object): what --resume compares.
+  std::string build_options = "{}";
+
+  /// The body and mapping named here. Throws InputError if they are invalid.
+  Body GetBody() const;
+  Mapping GetMapping() const;
+  /// Total tiles over all levels.
+  std::uint64_t total_tiles() const;
+
+  /// The manifest as JSON text (2-space indent, fixed key order, trailing
+  /// newline).
+  std::string ToJson() const;
+  /// Parses manifest JSON. Throws InputError naming `what` and the problem
+  /// (malformed JSON, a missing or invalid field, an unsupported version).
+  static PyramidManifest FromJson(std::string_view json, const std::string& what);
+};
+
+/// The two ways a pyramid is kept.
+enum class StoreFormat : std::uint8_t {
+  kDirectory,  ///< a directory tree (docs/formats.md, "Directory")
+  kArchive,    ///< one SQLite file (docs/formats.md, "Archive")
+};
+
+/// "directory", "archive".
+const char* StoreFormatName(StoreFormat format);
+
+/// The path of a tile inside a directory pyramid, relative to its root:
+/// "tiles/F/L/X/Y.EXT".
+std::string DirectoryTilePath(const TileKey& tile, const TileFormat& format);
+
+/// Reads a pyramid in either format. Thread-safe: many threads may read.
+class TileStore {
+ public:
+  /// Opens the pyramid at `path`: a directory holding manifest.json, or a
+  /// SQLite archive file. Throws InputError naming the path (missing, not a
+  /// pyramid, unreadable or invalid manifest, unsupported version).
+  static std::unique_ptr<TileStore> Open(const std::string& path);
+  virtual ~TileStore() = default;
+
+  /// The pyramid's manifest.
+  const PyramidManifest& manifest() const { return manifest_; }
+  /// Which format this store is.
+  virtual StoreFormat format() const = 0;
+  /// The bytes of `tile` as stored; nullopt when the pyramid has no such
+  /// tile. Throws InputError when the store cannot be read.
+  virtual std::optional<std::vector<std::uint8_t>> ReadBytes(const TileKey& tile) const = 0;
+  /// The ids of every stored tile of `level`, ascending.
+  virtual std::vector<std::uint64_t> TileIds(int level) const = 0;
+  /// The recorded value range of an elevation tile; nullopt when the tile
+  /// is absent or the pyramid holds imagery.
+  virtual std::optional<TileValueRange> ValueRange(const TileKey& tile) const = 0;
+
+  /// ReadBytes, decoded; nullopt when absent. Throws InputError for bytes
+  /// that do not decode.
+  std::optional<TileImage> ReadTile(const TileKey& tile) const;
+
+ protected:
+  explicit TileStore(PyramidManifest manifest) : manifest_(std::move(manifest)) {}
+
+ private:
+  PyramidManifest manifest_;
+};
+
+/// Writes a pyramid's tiles into a staging location and finishes it into
+/// its final place. Put is thread-safe.
+class TileWriter {
+ public:
+  /// A writer of `store` format for `format`'s tiles, staging in the
+  /// directory `staging` (created if missing; with `resume`, tiles already
+  /// complete there are kept and reported by Has, leftovers of interrupted
+  /// writes are removed). Throws std::runtime_error naming the path.
+  static std::unique_ptr<TileWriter> Create(StoreFormat store, const TileFormat& format,
+                                            const std::string& staging, bool resume);
+  virtual ~TileWriter() = default;
+
+  /// Whether `tile` is already stored completely in the staging location.
+  virtual bool Has(const TileKey& tile) const = 0;
+  /// Stores one tile. A tile becomes visible to Has (and to a later resume)
+  /// only once it is wholly stored. Throws std::runtime_error.
+  virtual void Put(const TileKey& tile, const EncodedTile& encoded) = 0;
+  /// Makes every tile Put so far durable (for a resume) before returning.
+  virtual void Flush() = 0;
+  /// Writes the manifest, moves the finished pyramid to `final_path`
+  /// (replacing what is there) and removes the staging location. `ranges`
+  /// gives every tile's value range (elevation), in any order. Throws
+  /// std::runtime_error.
+  virtual void Finish(const PyramidManifest& manifest,
+                      const std::vector<std::pair<TileKey, TileValueRange>>& ranges,
+                      const std::string& final_path) = 0;
+};
+
+}  // namespace planet

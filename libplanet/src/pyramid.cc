@@ -1,0 +1,811 @@
+// The pyramid build (resample, mip, borders, encode, write; resume) and
+// reading values back out of a pyramid.
+#include "planet/pyramid.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+#include <list>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
+#include <unordered_map>
+
+#include "planet/image_io.h"
+
+namespace planet {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr double kPi = 3.14159265358979323846;
+constexpr const char* kBuildOptionsName = "build.json";
+
+using Clock = std::chrono::steady_clock;
+
+// Runs f(index, worker) for index in [0, n) on `threads` workers; the first
+// exception stops the others and is rethrown.
+template <typename F>
+void ParallelFor(std::size_t n, int threads, F&& f) {
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> stop{false};
+  std::exception_ptr error;
+  std::mutex error_mutex;
+  auto work = [&](int worker) {
+    try {
+      for (std::size_t i; !stop && (i = next.fetch_add(1)) < n;) f(i, worker);
+    } catch (...) {
+      std::lock_guard lock(error_mutex);
+      if (!error) error = std::current_exception();
+      stop = true;
+    }
+  };
+  if (threads <= 1 || n <= 1) {
+    work(0);
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(work, t);
+    for (auto& t : pool) t.join();
+  }
+  if (error) std::rethrow_exception(error);
+}
+
+// Seconds, summed over threads, of one phase.
+struct PhaseClock {
+  std::atomic<std::int64_t> ns{0};
+  void Add(Clock::time_point since) {
+    ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - since).count();
+  }
+  double seconds() const { return static_cast<double>(ns.load()) * 1e-9; }
+};
+
+// The interiors of one level: `count` slots of `floats` each, in memory or,
+// past the budget, in an unlinked temporary file (so that nothing is left
+// behind however the process ends).
+class InteriorStore {
+ public:
+  InteriorStore(std::size_t count, std::size_t floats, std::size_t budget, const fs::path& dir)
+      : floats_(floats) {
+    const std::size_t bytes = count * floats * sizeof(float);
+    if (bytes <= budget) {
+      memory_.assign(count * floats, kNaN);
+      return;
+    }
+    const std::string path = (dir / ("interiors.tmp-" + std::to_string(getpid()))).string();
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
+    if (fd_ < 0) throw std::runtime_error("cannot create temporary file '" + path + "'");
+    ::unlink(path.c_str());
+  }
+  ~InteriorStore() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  InteriorStore(const InteriorStore&) = delete;
+  InteriorStore& operator=(const InteriorStore&) = delete;
+
+  void Write(std::size_t slot, const float* data) {
+    if (fd_ < 0) {
+      std::memcpy(memory_.data() + slot * floats_, data, floats_ * sizeof(float));
+      return;
+    }
+    const std::size_t n = floats_ * sizeof(float);
+    const auto* p = reinterpret_cast<const char*>(data);
+    for (std::size_t done = 0; done < n;) {
+      const ssize_t w = ::pwrite(fd_, p + done, n - done, static_cast<off_t>(slot * n + done));
+      if (w <= 0) throw std::runtime_error("cannot write the temporary interior file (disk full?)");
+      done += static_cast<std::size_t>(w);
+    }
+  }
+  void Read(std::size_t slot, float* data) const {
+    if (fd_ < 0) {
+      std::memcpy(data, memory_.data() + slot * floats_, floats_ * sizeof(float));
+      return;
+    }
+    const std::size_t n = floats_ * sizeof(float);
+    auto* p = reinterpret_cast<char*>(data);
+    for (std::size_t done = 0; done < n;) {
+      const ssize_t r = ::pread(fd_, p + done, n - done, static_cast<off_t>(slot * n + done));
+      if (r <= 0) throw std::runtime_error("cannot read the temporary interior file");
+      done += static_cast<std::size_t>(r);
+    }
+  }
+
+ private:
+  std::size_t floats_;
+  std::vector<float> memory_;
+  int fd_ = -1;
+};
+
+// Index of `key` in the sorted `tiles`, or -1.
+std::ptrdiff_t IndexOf(const std::vector<TileKey>& tiles, const TileKey& key) {
+  const auto it = std::lower_bound(tiles.begin(), tiles.end(), key);
+  if (it == tiles.end() || !(*it == key)) return -1;
+  return it - tiles.begin();
+}
+
+std::string Crc32OfFile(const std::string& path, std::uint64_t* size) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot read '" + path + "'");
+  std::vector<char> buf(std::size_t(1) << 20);
+  uLong crc = crc32(0, nullptr, 0);
+  *size = 0;
+  while (in) {
+    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+    const std::streamsize n = in.gcount();
+    if (n <= 0) break;
+    crc = crc32_z(crc, reinterpret_cast<const Bytef*>(buf.data()), static_cast<std::size_t>(n));
+    *size += static_cast<std::uint64_t>(n);
+  }
+  char hex[16];
+  std::snprintf(hex, sizeof hex, "%08lx", static_cast<unsigned long>(crc));
+  return hex;
+}
+
+std::string ReadText(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+double SrgbToLinear(double c) {
+  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+}
+double LinearToSrgb(double l) {
+  return l <= 0.0031308 ? l * 12.92 : 1.055 * std::pow(l, 1 / 2.4) - 0.055;
+}
+
+bool SameBits(float a, float b) { return (a != a && b != b) || a == b; }
+
+}  // namespace
+
+// ---------------------------------------------------------------------------
+// Geometry of the pyramid.
+
+BorderSource BorderSourcePixel(const TileKey& tile, const TileLayout& layout, int i, int j) {
+  const int n = layout.tile_size, b = layout.border;
+  const double tiles = static_cast<double>(tile.tiles_per_side());
+  // Exact: dyadic fractions throughout (n is a power of two).
+  const double s = (tile.x() + (i + 0.5 - b) / n) / tiles;
+  const double t = (tile.y() + (j + 0.5 - b) / n) / tiles;
+  const FaceUV<double> p = UnfoldAdjusted(tile.face(), SToU(s), TToV(t));
+  const double fs_ = UToS(p.u) * tiles, ft = VToT(p.v) * tiles;
+  const std::uint32_t last = tile.tiles_per_side() - 1;
+  const auto tx = static_cast<std::uint32_t>(std::clamp(std::floor(fs_), 0.0, double(last)));
+  const auto ty = static_cast<std::uint32_t>(std::clamp(std::floor(ft), 0.0, double(last)));
+  BorderSource r;
+  r.source = TileKey(p.face, tile.level(), tx, ty);
+  r.x = std::clamp(static_cast<int>(std::floor((fs_ - tx) * n)), 0, n - 1);
+  r.y = std::clamp(static_cast<int>(std::floor((ft - ty) * n)), 0, n - 1);
+  return r;
+}
+
+double MaxPixelAngle(const Mapping& mapping, int tile_size, int level) {
+  // Angle per unit of u' (or v'), by central differences over a grid on one
+  // face: every face is alike.
+  static constexpr int kGrid = 64;
+  const double h = 1e-5;
+  auto dir = [&](double u, double v) {
+    const UV<double> st = mapping.Inverse(std::clamp(u, -1.0, 1.0), std::clamp(v, -1.0, 1.0));
+    return FaceUVToDirection(0, st.u, st.v);
+  };
+  auto angle = [](const Vec3& a, const Vec3& b) {
+    const Vec3 c{a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+    return std::atan2(std::sqrt(c.x * c.x + c.y * c.y + c.z * c.z),
+                      a.x * b.x + a.y * b.y + a.z * b.z);
+  };
+  double stretch = 0;
+  for (int a = 0; a <= kGrid; ++a) {
+    for (int c = 0; c <= kGrid; ++c) {
+      const double u = std::clamp(-1 + 2.0 * a / kGrid, -1 + h, 1 - h);
+      const double v = std::clamp(-1 + 2.0 * c / kGrid, -1 + h, 1 - h);
+      stretch = std::max(stretch, angle(dir(u - h, v), dir(u + h, v)) / (2 * h));
+      stretch = std::max(stretch, angle(dir(u, v - h), dir(u, v + h)) / (2 * h));
+    }
+  }
+  return stretch * 2.0 / (static_cast<double>(tile_size) * std::ldexp(1.0, level));
+}
+
+int ChooseMaxLevel(const GeoReference& geo, const Mapping& mapping, int tile_size) {
+  const double input = std::min(geo.lat_step, geo.lon_step) * kPi / 180.0;
+  const double level0 = MaxPixelAngle(mapping, tile_size, 0);
+  for (int level = 0; level < 20; ++level) {
+    if (level0 / std::ldexp(1.0, level) <= input * (1 + 1e-9)) return level;
+  }
+  return 20;
+}
+
+std::vector<std::vector<TileKey>> PyramidTiles(const Body& body, const Mapping& mapping,
+                                               const Extent& extent, bool global, int max_level) {
+  std::vector<std::vector<TileKey>> tiles(max_level + 1);
+  auto& top = tiles[max_level];
+  if (global) {
+    const std::uint32_t n = std::uint32_t{1} << max_level;
+    top.reserve(std::size_t(6) * n * n);
+    for (Face f = 0; f < kFaceCount; ++f) {
+      for (std::uint32_t y = 0; y < n; ++y) {
+        for (std::uint32_t x = 0; x < n; ++x) top.emplace_back(f, max_level, x, y);
+      }
+    }
+    std::sort(top.begin(), top.end());
+  } else {
+    LatLonRect rect;
+    rect.lat_min = std::max(-90.0, extent.south);
+    rect.lat_max = std::min(90.0, extent.north);
+    if (extent.east - extent.west < 360) {
+      rect.lon_min = WrapLongitude(extent.west);
+      rect.lon_max = WrapLongitude(extent.east);
+      if (rect.lon_max == -180 && extent.east > extent.west) rect.lon_max = 180;
+    }
+    top = TilesCoveringRect(body, mapping, rect, max_level, std::size_t(1) << 26);
+  }
+  for (int level = max_level - 1; level >= 0; --level) {
+    std::vector<TileKey>& out = tiles[level];
+    for (const TileKey& t : tiles[level + 1]) {
+      const TileKey p = t.parent();
+      if (out.empty() || !(out.back() == p)) out.push_back(p);
+    }
+    // Sorted children give sorted parents: a tile's descendants' ids form
+    // one contiguous range around its own.
+  }
+  return tiles;
+}
+
+// ---------------------------------------------------------------------------
+// Options.
+
+TileFormat PyramidBuildOptions::tile_format() const {
+  TileFormat f;
+  f.layout = layout;
+  f.type = imagery ? TileDataType::kRgba8 : elevation_type;
+  f.encoding = encoding;
+  if (f.type == TileDataType::kInt16) {
+    f.scale = scale;
+    f.offset = offset;
+  }
+  return f;
+}
+
+void PyramidBuildOptions::Validate() const {
+  const int n = layout.tile_size;
+  if (n < 64 || n > 1024 || (n & (n - 1)) != 0) {
+    throw std::invalid_argument("--tile-size must be a power of two in [64, 1024], got " +
+                                std::to_string(n));
+  }
+  if (layout.border < 1 || layout.border > 4) {
+    throw std::invalid_argument("--border must lie in [1, 4], got " +
+                                std::to_string(layout.border));
+  }
+  if (max_level && (*max_level < 0 || *max_level > 20)) {
+    throw std::invalid_argument("--max-level must lie in [0, 20], got " +
+                                std::to_string(*max_level));
+  }
+  if (imagery && elevation_type != TileDataType::kFloat32) {
+    throw std::invalid_argument("--data-type applies to elevation only (imagery is rgba8)");
+  }
+  const TileFormat f = tile_format();
+  if (f.type == TileDataType::kInt16 && !(scale > 0 && std::isfinite(scale))) {
+    throw std::invalid_argument("--scale must be a positive number");
+  }
+  if (!f.valid()) {
+    throw std::invalid_argument(std::string("--tile-format ") + TileEncodingName(encoding) +
+                                " cannot hold " + TileDataTypeName(f.type) +
+                                " tiles (rgba8 and int16: png; float32: deflate or raw)");
+  }
+  if (threads < 0) throw std::invalid_argument("-j must be at least 1 (0: all cores)");
+  if (force && resume) throw std::invalid_argument("give --force or --resume, not both");
+  if (output.empty()) throw std::invalid_argument("no output path");
+}
+
+std::string StagingPath(const std::string& output) { return output + ".partial"; }
+
+// ---------------------------------------------------------------------------
+// The build.
+
+BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Mapping& mapping,
+                         const PyramidBuildOptions& o) {
+  const auto start = Clock::now();
+  o.Validate();
+  const RasterSpec& spec = source.spec();
+  if (!o.imagery && spec.channels != 1) {
+    throw InputError("'" + spec.path + "' has " + std::to_string(spec.channels) +
+                     " channels; elevation needs one (use --kind imagery for colour)");
+  }
+  if (o.imagery && !spec.imagery) {
+    throw InputError("'" + spec.path + "' is not 8-bit imagery");
+  }
+  const TileFormat format = o.tile_format();
+  const int n = format.layout.tile_size, b = format.layout.border, size = format.stored_size();
+  const int channels = o.imagery ? spec.channels : 1;
+  const bool alpha = o.imagery && spec.has_alpha();
+
+  BuildResult result;
+  const GeoReference& geo = spec.geo;
+  Extent extent{geo.west, geo.north - spec.height * geo.lat_step,
+                geo.west + spec.width * geo.lon_step, geo.north};
+  const bool global =
+      geo.PeriodColumns(spec.width) > 0 && extent.north >= 90 - 1e-9 && extent.south <= -90 + 1e-9;
+  result.chosen_level = !o.max_level;
+  const int max_level = o.max_level ? *o.max_level : ChooseMaxLevel(geo, mapping, n);
+  const std::vector<std::vector<TileKey>> tiles =
+      PyramidTiles(body, mapping, extent, global, max_level);
+
+  PyramidManifest& m = result.manifest;
+  m.body = body.ToString();
+  m.mapping = mapping.info().name;
+  if (mapping.info().has_param) m.mapping_param = mapping.param();
+  m.format = format;
+  m.min_level = 0;
+  m.max_level = max_level;
+  m.kind = o.imagery ? "imagery" : "elevation";
+  m.srgb = o.imagery && spec.srgb;
+  m.west = extent.west;
+  m.south = extent.south;
+  m.east = extent.east;
+  m.north = extent.north;
+  m.global = global;
+  for (int l = 0; l <= max_level; ++l) m.levels.push_back({l, tiles[l].size()});
+  const std::string input_path = o.input_path.empty() ? spec.path : o.input_path;
+  m.input_name = fs::path(input_path).filename().string();
+  m.input_crc32 = Crc32OfFile(input_path, &m.input_size);
+  {
+    nlohmann::ordered_json bo;
+    bo["store"] = StoreFormatName(o.store);
+    bo["filter"] = ResampleFilterName(o.resample.filter);
+    bo["max_supersample"] = o.resample.max_supersample;
+    bo["max_coordinate_error"] = o.resample.max_coordinate_error;
+    bo["linear_light"] = m.srgb;
+    bo["input_crc32"] = m.input_crc32;
+    bo["input_size"] = m.input_size;
+    bo["body"] = m.body;
+    bo["mapping"] = mapping.ToString();
+    bo["tile_size"] = n;
+    bo["border"] = b;
+    bo["max_level"] = max_level;
+    bo["data_type"] = TileDataTypeName(format.type);
+    bo["encoding"] = TileEncodingName(format.encoding);
+    bo["scale"] = format.scale;
+    bo["offset"] = format.offset;
+    m.build_options = bo.dump();
+  }
+
+  // Where the build goes: refuse to overwrite by accident, and resume only
+  // a build of the same input and options.
+  const fs::path final_path(o.output), staging(StagingPath(o.output));
+  const bool final_exists = fs::exists(fs::symlink_status(final_path));
+  const bool staging_exists = fs::exists(staging);
+  if (final_exists && !o.force) {
+    if (!o.resume) {
+      throw std::invalid_argument("output '" + o.output +
+                                  "' exists: choose another output, or add --force to replace "
+                                  "it or --resume to finish it");
+    }
+    if (!staging_exists) {
+      std::unique_ptr<TileStore> existing;
+      try {
+        existing = TileStore::Open(o.output);
+      } catch (const InputError& e) {
+        throw std::invalid_argument("--resume: '" + o.output + "' exists but is not a pyramid (" +
+                                    e.what() + ")");
+      }
+      if (nlohmann::json::parse(existing->manifest().build_options) !=
+          nlohmann::json::parse(m.build_options)) {
+        throw std::invalid_argument("--resume: '" + o.output +
+                                    "' was built from another input or with other options");
+      }
+      result.manifest = existing->manifest();
+      result.already_complete = true;
+      result.timings.wall = std::chrono::duration<double>(Clock::now() - start).count();
+      return result;
+    }
+  }
+  if (staging_exists) {
+    if (o.resume) {
+      const std::string saved = ReadText(staging / kBuildOptionsName);
+      bool same = false;
+      try {
+        same = nlohmann::json::parse(saved) == nlohmann::json::parse(m.build_options);
+      } catch (const nlohmann::json::exception&) {
+        same = false;
+      }
+      if (!same) {
+        throw std::invalid_argument("--resume: the interrupted build in '" + staging.string() +
+                                    "' used another input or other options (use --force to "
+                                    "start over)");
+      }
+    } else if (o.force) {
+      fs::remove_all(staging);
+    } else {
+      throw std::invalid_argument("an interrupted build of '" + o.output + "' is in '" +
+                                  staging.string() +
+                                  "': add --resume to finish it or --force to start over");
+    }
+  }
+  const bool created_staging = !fs::exists(staging);
+  auto writer = TileWriter::Create(o.store, format, staging.string(), o.resume);
+  {
+    const std::string& text = m.build_options;
+    WriteFileAtomically((staging / kBuildOptionsName).string(),
+                        std::span<const std::uint8_t>(
+                            reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
+  }
+
+  const int threads =
+      o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  PhaseClock t_resample, t_mip, t_borders, t_encode, t_write;
+  BuildProgress progress;
+  progress.total = m.total_tiles();
+  std::mutex progress_mutex;
+  std::vector<std::pair<TileKey, TileValueRange>> ranges;
+  ranges.reserve(progress.total);
+  std::atomic<std::uint64_t> written{0}, skipped{0};
+  const std::size_t interior_floats = static_cast<std::size_t>(n) * n * channels;
+
+  // Per-worker scratch, reused (first touches of fresh memory are slow).
+  struct Scratch {
+    std::vector<float> interior, child, tile;
+    std::unordered_map<std::size_t, std::vector<float>> neighbours;
+  };
+  std::vector<Scratch> scratch(threads);
+  for (Scratch& s : scratch) {
+    s.interior.resize(interior_floats);
+    s.child.resize(interior_floats);
+    s.tile.resize(format.stored_size() * static_cast<std::size_t>(size) * channels);
+  }
+
+  try {
+    std::unique_ptr<InteriorStore> finer;  // level + 1
+    for (int level = max_level; level >= 0; --level) {
+      const std::vector<TileKey>& keys = tiles[level];
+      auto current =
+          std::make_unique<InteriorStore>(keys.size(), interior_floats, o.memory_budget, staging);
+      // Pass 1: interiors.
+      ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
+        Scratch& s = scratch[w];
+        const TileKey& key = keys[k];
+        if (level == max_level) {
+          const auto t0 = Clock::now();
+          const double step = 1.0 / (static_cast<double>(n) * key.tiles_per_side());
+          const FaceGrid grid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
+          ResampleOptions ro = o.resample;
+          ro.threads = 1;
+          Resample(source, body, mapping, grid, ro, s.interior.data());
+          t_resample.Add(t0);
+        } else {
+          const auto t0 = Clock::now();
+          std::fill(s.interior.begin(), s.interior.end(), kNaN);
+          for (const TileKey& c : key.children()) {
+            const std::ptrdiff_t ci = IndexOf(tiles[level + 1], c);
+            if (ci < 0) continue;
+            finer->Read(static_cast<std::size_t>(ci), s.child.data());
+            const int ox = static_cast<int>(c.x() - 2 * key.x()) * (n / 2);
+            const int oy = static_cast<int>(c.y() - 2 * key.y()) * (n / 2);
+            for (int j = 0; j < n / 2; ++j) {
+              for (int i = 0; i < n / 2; ++i) {
+                float* out = &s.interior[((oy + j) * static_cast<std::size_t>(n) + ox + i) * channels];
+                float sum[4] = {0, 0, 0, 0};
+                float alpha_sum = 0;
+                int count = 0;
+                for (int dy = 0; dy < 2; ++dy) {
+                  for (int dx = 0; dx < 2; ++dx) {
+                    const float* p =
+                        &s.child[((2 * j + dy) * static_cast<std::size_t>(n) + 2 * i + dx) * channels];
+                    if (p[0] != p[0]) continue;
+                    ++count;
+                    if (alpha) {
+                      const float a = p[channels - 1];
+                      for (int ch = 0; ch < channels - 1; ++ch) sum[ch] += p[ch] * a;
+                      alpha_sum += a;
+                    } else {
+                      for (int ch = 0; ch < channels; ++ch) sum[ch] += p[ch];
+                    }
+                  }
+                }
+                if (count == 0) continue;  // stays NaN
+                if (alpha) {
+                  for (int ch = 0; ch < channels - 1; ++ch) {
+                    out[ch] = alpha_sum > 0 ? sum[ch] / alpha_sum : 0.0f;
+                  }
+                  out[channels - 1] = alpha_sum / count;
+                } else {
+                  for (int ch = 0; ch < channels; ++ch) out[ch] = sum[ch] / count;
+                }
+              }
+            }
+          }
+          t_mip.Add(t0);
+        }
+        current->Write(k, s.interior.data());
+      });
+      finer.reset();
+      // Pass 2: borders, encoding, writing.
+      std::vector<TileValueRange> level_ranges(keys.size());
+      ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
+        Scratch& s = scratch[w];
+        const TileKey& key = keys[k];
+        auto t0 = Clock::now();
+        std::fill(s.tile.begin(), s.tile.end(), kNaN);
+        current->Read(k, s.interior.data());
+        for (int j = 0; j < n; ++j) {
+          std::memcpy(&s.tile[((j + b) * static_cast<std::size_t>(size) + b) * channels],
+                      &s.interior[j * static_cast<std::size_t>(n) * channels],
+                      sizeof(float) * n * channels);
+        }
+        s.neighbours.clear();
+        for (int j = 0; j < size; ++j) {
+          for (int i = 0; i < size; ++i) {
+            if (i >= b && i < n + b && j >= b && j < n + b) continue;
+            const BorderSource src = BorderSourcePixel(key, format.layout, i, j);
+            const std::ptrdiff_t si = IndexOf(keys, src.source);
+            if (si < 0) continue;  // no such tile: no data
+            auto it = s.neighbours.find(static_cast<std::size_t>(si));
+            if (it == s.neighbours.end()) {
+              it = s.neighbours.emplace(static_cast<std::size_t>(si), std::vector<float>(interior_floats)).first;
+              current->Read(static_cast<std::size_t>(si), it->second.data());
+            }
+            std::memcpy(&s.tile[(j * static_cast<std::size_t>(size) + i) * channels],
+                        &it->second[(src.y * static_cast<std::size_t>(n) + src.x) * channels],
+                        sizeof(float) * channels);
+          }
+        }
+        t_borders.Add(t0);
+        t0 = Clock::now();
+        if (writer->Has(key)) {
+          if (!o.imagery) level_ranges[k] = ElevationTileRange(format, s.tile);
+          t_encode.Add(t0);
+          ++skipped;
+        } else {
+          EncodedTile enc;
+          if (o.imagery) {
+            const std::vector<std::uint8_t> rgba = EncodeRgba8(s.tile, channels, m.srgb);
+            enc = EncodeImageryTile(format, rgba);
+          } else {
+            enc = EncodeElevationTile(format, s.tile);
+          }
+          level_ranges[k] = enc.range;
+          t_encode.Add(t0);
+          t0 = Clock::now();
+          writer->Put(key, enc);
+          t_write.Add(t0);
+          ++written;
+        }
+        if (o.progress) {
+          std::lock_guard lock(progress_mutex);
+          ++progress.done;
+          progress.skipped = skipped;
+          o.progress(progress);
+        }
+      });
+      const auto t0 = Clock::now();
+      writer->Flush();
+      t_write.Add(t0);
+      for (std::size_t k = 0; k < keys.size(); ++k) ranges.emplace_back(keys[k], level_ranges[k]);
+      finer = std::move(current);
+    }
+  } catch (const InputError&) {
+    writer.reset();
+    if (created_staging) fs::remove_all(staging);
+    throw;
+  }
+
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& [key, r] : ranges) {
+    if (r.min == r.min) {
+      lo = std::min(lo, static_cast<double>(r.min));
+      hi = std::max(hi, static_cast<double>(r.max));
+    }
+  }
+  m.value_min = lo <= hi ? lo : std::numeric_limits<double>::quiet_NaN();
+  m.value_max = lo <= hi ? hi : std::numeric_limits<double>::quiet_NaN();
+  const auto t0 = Clock::now();
+  fs::remove(staging / kBuildOptionsName);
+  writer->Finish(m, ranges, o.output);
+  t_write.Add(t0);
+
+  result.tiles_written = written;
+  result.tiles_skipped = skipped;
+  result.pixels = m.total_tiles() * static_cast<std::uint64_t>(size) * size;
+  result.timings = {t_resample.seconds(), t_mip.seconds(), t_borders.seconds(),
+                    t_encode.seconds(), t_write.seconds(),
+                    std::chrono::duration<double>(Clock::now() - start).count()};
+  return result;
+}
+
+// ---------------------------------------------------------------------------
+// Reading.
+
+PyramidSample SamplePyramid(const TileStore& store, double lat, double lon,
+                            std::optional<int> level) {
+  const PyramidManifest& m = store.manifest();
+  const int l = level.value_or(m.max_level);
+  if (l < m.min_level || l > m.max_level) {
+    throw std::invalid_argument("level " + std::to_string(l) + " is outside the pyramid's " +
+                                std::to_string(m.min_level) + ".." + std::to_string(m.max_level));
+  }
+  PyramidSample r;
+  r.location = LocatePixel(m.GetBody(), m.GetMapping(), lat, lon, l, m.format.layout);
+  const std::optional<TileImage> tile = store.ReadTile(r.location.tile);
+  if (!tile) return r;
+  r.present = true;
+  const int size = tile->size;
+  const double x = r.location.px - 0.5, y = r.location.py - 0.5;
+  const int i0 = std::clamp(static_cast<int>(std::floor(x)), 0, size - 2);
+  const int j0 = std::clamp(static_cast<int>(std::floor(y)), 0, size - 2);
+  const double fx = std::clamp(x - i0, 0.0, 1.0), fy = std::clamp(y - j0, 0.0, 1.0);
+  const double w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+  const int ti[4] = {i0, i0 + 1, i0, i0 + 1}, tj[4] = {j0, j0, j0 + 1, j0 + 1};
+  if (m.kind == "elevation") {
+    double sum = 0, wsum = 0;
+    for (int k = 0; k < 4; ++k) {
+      const float v = tile->at(ti[k], tj[k]);
+      if (v == v) {
+        sum += w[k] * v;
+        wsum += w[k];
+      }
+    }
+    r.valid = wsum > 0;
+    r.values = {r.valid ? sum / wsum : std::numeric_limits<double>::quiet_NaN()};
+    return r;
+  }
+  double colour[3] = {0, 0, 0}, alpha = 0, wsum = 0;
+  for (int k = 0; k < 4; ++k) {
+    const double a = tile->at(ti[k], tj[k], 3) / 255.0;
+    if (a <= 0) continue;
+    wsum += w[k];
+    alpha += w[k] * a;
+    for (int c = 0; c < 3; ++c) {
+      const double code = tile->at(ti[k], tj[k], c) / 255.0;
+      colour[c] += w[k] * a * (m.srgb ? SrgbToLinear(code) : code);
+    }
+  }
+  r.valid = wsum > 0;
+  r.values.assign(4, 0.0);
+  if (r.valid) {
+    for (int c = 0; c < 3; ++c) {
+      const double lin = alpha > 0 ? colour[c] / alpha : 0;
+      r.values[c] = 255.0 * (m.srgb ? LinearToSrgb(lin) : lin);
+    }
+    r.values[3] = 255.0 * alpha / wsum;
+  }
+  return r;
+}
+
+std::vector<VerifyFault> VerifyPyramid(const TileStore& store, std::size_t max_faults) {
+  std::vector<VerifyFault> faults;
+  auto fault = [&](std::string msg) {
+    if (faults.size() < max_faults) faults.push_back({std::move(msg)});
+  };
+  const PyramidManifest& m = store.manifest();
+  const TileFormat& f = m.format;
+  const int n = f.layout.tile_size, b = f.layout.border, size = f.stored_size();
+  const int channels = f.channels();
+  if (static_cast<int>(m.levels.size()) != m.max_level - m.min_level + 1) {
+    fault("manifest: " + std::to_string(m.levels.size()) + " level entries for levels " +
+          std::to_string(m.min_level) + ".." + std::to_string(m.max_level));
+  }
+  try {
+    (void)m.GetBody();
+    (void)m.GetMapping();
+  } catch (const InputError& e) {
+    fault(e.what());
+  }
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  std::vector<std::uint64_t> coarser;
+  for (int level = m.min_level; level <= m.max_level; ++level) {
+    const std::vector<std::uint64_t> ids = store.TileIds(level);
+    const auto entry = std::find_if(m.levels.begin(), m.levels.end(),
+                                    [&](const LevelInfo& li) { return li.level == level; });
+    if (entry == m.levels.end()) {
+      fault("manifest: no entry for level " + std::to_string(level));
+    } else if (entry->tiles != ids.size()) {
+      fault("level " + std::to_string(level) + ": " + std::to_string(ids.size()) +
+            " tiles stored, the manifest says " + std::to_string(entry->tiles));
+    }
+    const std::uint64_t all = std::uint64_t{6} << (2 * level);
+    if (m.global && ids.size() != all) {
+      fault("level " + std::to_string(level) + ": " + std::to_string(ids.size()) + " of " +
+            std::to_string(all) + " tiles of a global pyramid");
+    }
+    // Decoded tiles, a bounded cache (Hilbert order keeps neighbours near).
+    std::list<std::pair<std::uint64_t, std::shared_ptr<const TileImage>>> lru;
+    std::unordered_map<std::uint64_t, decltype(lru)::iterator> index;
+    auto get = [&](const TileKey& key) -> std::shared_ptr<const TileImage> {
+      const auto it = index.find(key.id());
+      if (it != index.end()) {
+        lru.splice(lru.begin(), lru, it->second);
+        return it->second->second;
+      }
+      std::shared_ptr<const TileImage> img;
+      if (std::binary_search(ids.begin(), ids.end(), key.id())) {
+        try {
+          auto t = store.ReadTile(key);
+          if (t) img = std::make_shared<const TileImage>(std::move(*t));
+        } catch (const InputError& e) {
+          fault(std::string(e.what()));
+        }
+      }
+      lru.emplace_front(key.id(), img);
+      index[key.id()] = lru.begin();
+      if (lru.size() > 256) {
+        index.erase(lru.back().first);
+        lru.pop_back();
+      }
+      return img;
+    };
+    for (const std::uint64_t id : ids) {
+      if (faults.size() >= max_faults) return faults;
+      const TileKey key = TileKey::FromId(id);
+      if (level > m.min_level && !std::binary_search(coarser.begin(), coarser.end(),
+                                                     key.parent().id())) {
+        fault("tile " + key.ToString() + ": its parent " + key.parent().ToString() +
+              " is missing");
+      }
+      const auto img = get(key);
+      if (!img) {
+        fault("tile " + key.ToString() + " does not decode");
+        continue;
+      }
+      // Seams: every border pixel equals the interior pixel it copies.
+      int bad = 0;
+      for (int j = 0; j < size && bad == 0; ++j) {
+        for (int i = 0; i < size && bad == 0; ++i) {
+          if (i >= b && i < n + b && j >= b && j < n + b) continue;
+          const BorderSource src = BorderSourcePixel(key, f.layout, i, j);
+          const auto other = get(src.source);
+          for (int c = 0; c < channels; ++c) {
+            const float mine = img->at(i, j, c);
+            // Where the source tile is absent, the border holds no data.
+            const float theirs =
+                other ? other->at(src.x + b, src.y + b, c) : (channels == 4 ? 0.0f : kNaN);
+            if (!SameBits(mine, theirs)) {
+              fault("tile " + key.ToString() + ": border pixel (" + std::to_string(i) + ", " +
+                    std::to_string(j) + ") differs from " + src.source.ToString() +
+                    " interior pixel (" + std::to_string(src.x) + ", " + std::to_string(src.y) +
+                    ")");
+              ++bad;
+              break;
+            }
+          }
+        }
+      }
+      if (m.kind == "elevation") {
+        float tlo = std::numeric_limits<float>::infinity(), thi = -tlo;
+        for (float v : img->values) {
+          if (v == v) {
+            tlo = std::min(tlo, v);
+            thi = std::max(thi, v);
+          }
+        }
+        if (tlo > thi) tlo = thi = kNaN;
+        const auto rec = store.ValueRange(key);
+        if (!rec || !SameBits(rec->min, tlo) || !SameBits(rec->max, thi)) {
+          fault("tile " + key.ToString() + ": recorded value range does not match its pixels");
+        }
+        if (tlo == tlo) {
+          lo = std::min(lo, double(tlo));
+          hi = std::max(hi, double(thi));
+        }
+      }
+    }
+    coarser = ids;
+  }
+  if (m.kind == "elevation" && lo <= hi &&
+      (static_cast<float>(m.value_min) != static_cast<float>(lo) ||
+       static_cast<float>(m.value_max) != static_cast<float>(hi))) {
+    fault("manifest: value_range does not match the tiles");
+  }
+  return faults;
+}
+
+}  // namespace planet

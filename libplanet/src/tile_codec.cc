@@ -1,0 +1,311 @@
+// Tile bytes: PNG (libpng directly, fixed settings, so that equal tiles give
+// equal bytes), raw and zlib-compressed float32.
+#include <png.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <stdexcept>
+
+#include "planet/raster.h"
+#include "planet/store.h"
+
+namespace planet {
+namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "tile encodings are little-endian; a big-endian port must swap bytes");
+
+// zlib level of every compressed tile: level 1 costs a quarter of level 6's
+// time for ~10% more bytes (../shared/design/dependencies.md).
+constexpr int kZlibLevel = 1;
+
+struct PngWriteState {
+  std::vector<std::uint8_t>* out;
+};
+
+void PngWrite(png_structp png, png_bytep data, png_size_t n) {
+  auto* s = static_cast<PngWriteState*>(png_get_io_ptr(png));
+  s->out->insert(s->out->end(), data, data + n);
+}
+void PngFlush(png_structp) {}
+[[noreturn]] void PngError(png_structp png, png_const_charp msg) {
+  auto* why = static_cast<std::string*>(png_get_error_ptr(png));
+  if (why) *why = msg;
+  png_longjmp(png, 1);
+}
+void PngWarning(png_structp, png_const_charp) {}
+
+// `rows` of `row_bytes` each, `channels` of `bit_depth` bits (16-bit samples
+// given in native order, written big-endian as PNG requires).
+std::vector<std::uint8_t> EncodePng(int size, int channels, int bit_depth,
+                                    const std::uint8_t* pixels) {
+  std::vector<std::uint8_t> out;
+  std::string why;
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &why, PngError, PngWarning);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!info) {
+    png_destroy_write_struct(&png, nullptr);
+    throw std::runtime_error("PNG encoder: out of memory");
+  }
+  PngWriteState state{&out};
+  const std::size_t row_bytes = static_cast<std::size_t>(size) * channels * (bit_depth / 8);
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    throw std::runtime_error("PNG encoder: " + why);
+  }
+  png_set_write_fn(png, &state, PngWrite, PngFlush);
+  png_set_IHDR(png, info, size, size, bit_depth,
+               channels == 4 ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_GRAY, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  png_set_compression_level(png, kZlibLevel);
+  // One fixed filter (Paeth suits both terrain and photographs) instead of
+  // libpng's per-row heuristic: cheaper, and bytes depend on pixels alone.
+  png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_PAETH);
+  png_write_info(png, info);
+  if (bit_depth == 16) png_set_swap(png);
+  for (int y = 0; y < size; ++y) {
+    png_write_row(png, const_cast<png_bytep>(pixels + y * row_bytes));
+  }
+  png_write_end(png, nullptr);
+  png_destroy_write_struct(&png, &info);
+  return out;
+}
+
+struct PngReadState {
+  const std::uint8_t* data;
+  std::size_t size, pos;
+};
+
+void PngRead(png_structp png, png_bytep out, png_size_t n) {
+  auto* s = static_cast<PngReadState*>(png_get_io_ptr(png));
+  if (s->size - s->pos < n) png_error(png, "truncated data");
+  std::memcpy(out, s->data + s->pos, n);
+  s->pos += n;
+}
+
+// Decodes a PNG that must be size x size with `channels` of `bit_depth`;
+// returns the pixels (16-bit in native order).
+std::vector<std::uint8_t> DecodePng(std::span<const std::uint8_t> bytes, int size, int channels,
+                                    int bit_depth, const std::string& what) {
+  if (bytes.size() < 8 || png_sig_cmp(bytes.data(), 0, 8) != 0) {
+    throw InputError(what + ": not a PNG");
+  }
+  std::string why;
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &why, PngError, PngWarning);
+  png_infop info = png ? png_create_info_struct(png) : nullptr;
+  if (!info) {
+    png_destroy_read_struct(&png, nullptr, nullptr);
+    throw std::runtime_error("PNG decoder: out of memory");
+  }
+  PngReadState state{bytes.data(), bytes.size(), 0};
+  const std::size_t row_bytes = static_cast<std::size_t>(size) * channels * (bit_depth / 8);
+  std::vector<std::uint8_t> pixels(row_bytes * size);
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    throw InputError(what + ": corrupt PNG (" + why + ")");
+  }
+  png_set_read_fn(png, &state, PngRead);
+  png_read_info(png, info);
+  png_uint_32 w = 0, h = 0;
+  int depth = 0, colour = 0;
+  png_get_IHDR(png, info, &w, &h, &depth, &colour, nullptr, nullptr, nullptr);
+  const int want_colour = channels == 4 ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_GRAY;
+  if (static_cast<int>(w) != size || static_cast<int>(h) != size || depth != bit_depth ||
+      colour != want_colour) {
+    png_destroy_read_struct(&png, &info, nullptr);
+    throw InputError(what + ": PNG is " + std::to_string(w) + "x" + std::to_string(h) + ", " +
+                     std::to_string(depth) + "-bit, colour type " + std::to_string(colour) +
+                     "; the manifest asks for " + std::to_string(size) + "x" +
+                     std::to_string(size) + ", " + std::to_string(bit_depth) + "-bit");
+  }
+  if (bit_depth == 16) png_set_swap(png);
+  for (int y = 0; y < size; ++y) png_read_row(png, pixels.data() + y * row_bytes, nullptr);
+  png_read_end(png, nullptr);
+  png_destroy_read_struct(&png, &info, nullptr);
+  return pixels;
+}
+
+std::int16_t QuantizeInt16(const TileFormat& f, float v) {
+  if (!(v == v)) return std::numeric_limits<std::int16_t>::min();
+  const double code = std::nearbyint((static_cast<double>(v) - f.offset) / f.scale);
+  return static_cast<std::int16_t>(std::clamp(code, -32767.0, 32767.0));
+}
+
+float DequantizeInt16(const TileFormat& f, std::int16_t code) {
+  if (code == std::numeric_limits<std::int16_t>::min()) {
+    return std::numeric_limits<float>::quiet_NaN();
+  }
+  return static_cast<float>(code * f.scale + f.offset);
+}
+
+void CheckSize(const TileFormat& f, std::size_t n, const char* what) {
+  if (!f.valid()) throw std::invalid_argument("tile format: invalid type/encoding pair");
+  if (n != f.sample_count()) {
+    throw std::invalid_argument(std::string(what) + ": expected " +
+                                std::to_string(f.sample_count()) + " samples, got " +
+                                std::to_string(n));
+  }
+}
+
+}  // namespace
+
+const char* TileDataTypeName(TileDataType type) {
+  switch (type) {
+    case TileDataType::kRgba8: return "rgba8";
+    case TileDataType::kFloat32: return "float32";
+    case TileDataType::kInt16: return "int16";
+  }
+  return "unknown";
+}
+
+std::optional<TileDataType> ParseTileDataType(std::string_view name) {
+  for (auto t : {TileDataType::kRgba8, TileDataType::kFloat32, TileDataType::kInt16}) {
+    if (name == TileDataTypeName(t)) return t;
+  }
+  return std::nullopt;
+}
+
+const char* TileEncodingName(TileEncoding encoding) {
+  switch (encoding) {
+    case TileEncoding::kPng: return "png";
+    case TileEncoding::kRaw: return "raw";
+    case TileEncoding::kDeflate: return "deflate";
+  }
+  return "unknown";
+}
+
+std::optional<TileEncoding> ParseTileEncoding(std::string_view name) {
+  for (auto e : {TileEncoding::kPng, TileEncoding::kRaw, TileEncoding::kDeflate}) {
+    if (name == TileEncodingName(e)) return e;
+  }
+  return std::nullopt;
+}
+
+bool TileFormat::valid() const {
+  if (layout.tile_size < 1 || layout.border < 0) return false;
+  switch (type) {
+    case TileDataType::kRgba8: return encoding == TileEncoding::kPng;
+    case TileDataType::kInt16:
+      return encoding == TileEncoding::kPng && scale > 0 && std::isfinite(scale) &&
+             std::isfinite(offset);
+    case TileDataType::kFloat32: return encoding != TileEncoding::kPng;
+  }
+  return false;
+}
+
+const char* TileFormat::extension() const {
+  switch (encoding) {
+    case TileEncoding::kPng: return "png";
+    case TileEncoding::kRaw: return "f32";
+    case TileEncoding::kDeflate: return "f32z";
+  }
+  return "bin";
+}
+
+TileValueRange ElevationTileRange(const TileFormat& format, std::span<const float> values) {
+  CheckSize(format, values.size(), "elevation tile");
+  float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+  for (float v : values) {
+    if (format.type == TileDataType::kInt16) v = DequantizeInt16(format, QuantizeInt16(format, v));
+    if (v == v) {
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  }
+  if (lo > hi) lo = hi = std::numeric_limits<float>::quiet_NaN();
+  return {lo, hi};
+}
+
+EncodedTile EncodeElevationTile(const TileFormat& format, std::span<const float> values) {
+  CheckSize(format, values.size(), "elevation tile");
+  if (format.type == TileDataType::kRgba8) {
+    throw std::invalid_argument("EncodeElevationTile: the format holds imagery");
+  }
+  EncodedTile t;
+  t.range = ElevationTileRange(format, values);
+  const int size = format.stored_size();
+  if (format.type == TileDataType::kInt16) {
+    // PNG samples are unsigned: the int16 code's bits with the sign flipped
+    // (code + 32768), so that codes sort as samples do.
+    std::vector<std::uint16_t> codes(values.size());
+    for (std::size_t i = 0; i < values.size(); ++i) {
+      codes[i] = static_cast<std::uint16_t>(QuantizeInt16(format, values[i]) + 32768);
+    }
+    t.bytes = EncodePng(size, 1, 16, reinterpret_cast<const std::uint8_t*>(codes.data()));
+    return t;
+  }
+  const auto* raw = reinterpret_cast<const std::uint8_t*>(values.data());
+  const std::size_t n = values.size() * sizeof(float);
+  if (format.encoding == TileEncoding::kRaw) {
+    t.bytes.assign(raw, raw + n);
+    return t;
+  }
+  uLongf len = compressBound(n);
+  t.bytes.resize(len);
+  if (compress2(t.bytes.data(), &len, raw, n, kZlibLevel) != Z_OK) {
+    throw std::runtime_error("zlib: compression failed");
+  }
+  t.bytes.resize(len);
+  return t;
+}
+
+EncodedTile EncodeImageryTile(const TileFormat& format, std::span<const std::uint8_t> rgba) {
+  CheckSize(format, rgba.size(), "imagery tile");
+  if (format.type != TileDataType::kRgba8) {
+    throw std::invalid_argument("EncodeImageryTile: the format holds elevation");
+  }
+  EncodedTile t;
+  t.range = {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::quiet_NaN()};
+  t.bytes = EncodePng(format.stored_size(), 4, 8, rgba.data());
+  return t;
+}
+
+TileImage DecodeTile(const TileFormat& format, std::span<const std::uint8_t> bytes,
+                     const std::string& what) {
+  if (!format.valid()) throw InputError(what + ": invalid tile format");
+  TileImage img;
+  img.size = format.stored_size();
+  img.channels = format.channels();
+  img.values.resize(format.sample_count());
+  const std::size_t n = img.values.size();
+  switch (format.type) {
+    case TileDataType::kRgba8: {
+      const auto px = DecodePng(bytes, img.size, 4, 8, what);
+      for (std::size_t i = 0; i < n; ++i) img.values[i] = px[i];
+      break;
+    }
+    case TileDataType::kInt16: {
+      const auto px = DecodePng(bytes, img.size, 1, 16, what);
+      for (std::size_t i = 0; i < n; ++i) {
+        std::uint16_t s;
+        std::memcpy(&s, px.data() + 2 * i, 2);
+        img.values[i] = DequantizeInt16(format, static_cast<std::int16_t>(s - 32768));
+      }
+      break;
+    }
+    case TileDataType::kFloat32: {
+      auto* out = reinterpret_cast<std::uint8_t*>(img.values.data());
+      const std::size_t want = n * sizeof(float);
+      if (format.encoding == TileEncoding::kRaw) {
+        if (bytes.size() != want) {
+          throw InputError(what + ": " + std::to_string(bytes.size()) + " bytes, expected " +
+                           std::to_string(want));
+        }
+        std::memcpy(out, bytes.data(), want);
+      } else {
+        uLongf len = want;
+        if (uncompress(out, &len, bytes.data(), bytes.size()) != Z_OK || len != want) {
+          throw InputError(what + ": corrupt or truncated zlib data");
+        }
+      }
+      break;
+    }
+  }
+  return img;
+}
+
+}  // namespace planet

@@ -1,0 +1,208 @@
+// planet-tile build: a raster in, a pyramid of seamless tiles out.
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <numbers>
+#include <string>
+
+#include "cli_util.h"
+#include "planet/pyramid.h"
+
+namespace planet::cli {
+namespace {
+
+struct BuildOptions {
+  std::string input, output;
+  std::string format = "directory";
+  int tile_size = 256;
+  int border = 1;
+  std::optional<int> max_level;
+  std::string data_type = "float32";
+  double scale = 1, offset = 0;
+  std::string tile_format = "auto";
+  std::string method = "qsc";
+  std::optional<double> param;
+  std::string body = "wgs84";
+  std::string filter = "bilinear";
+  RasterInputOptions raster;
+  int threads = 0;
+  int memory_mb = 256;
+  bool force = false, resume = false;
+};
+
+// Tiles done / total, rate and ETA on one terminal line, at most 10 times a
+// second.
+class ProgressLine {
+ public:
+  void operator()(const BuildProgress& p) {
+    const auto now = std::chrono::steady_clock::now();
+    if (p.done != p.total && now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    const double s = std::chrono::duration<double>(now - start_).count();
+    const double rate = s > 0 ? (p.done - p.skipped) / s : 0;
+    const double eta = rate > 0 ? (p.total - p.done) / rate : 0;
+    std::fprintf(stderr, "\rtiles %llu/%llu (%.0f%%)  %.1f tiles/s  ETA %.0f s   ",
+                 static_cast<unsigned long long>(p.done),
+                 static_cast<unsigned long long>(p.total),
+                 p.total ? 100.0 * p.done / p.total : 100.0, rate, eta);
+    if (p.done == p.total) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_;
+};
+
+int RunBuild(const BuildOptions& o) {
+  PyramidBuildOptions po;
+  if (o.format == "directory") {
+    po.store = StoreFormat::kDirectory;
+  } else if (o.format == "archive") {
+    po.store = StoreFormat::kArchive;
+  } else {
+    throw UsageError("--format must be directory or archive, got '" + o.format + "'");
+  }
+  const std::optional<TileDataType> type = ParseTileDataType(o.data_type);
+  if (!type || *type == TileDataType::kRgba8) {
+    throw UsageError("--data-type must be float32 or int16, got '" + o.data_type + "'");
+  }
+  if (o.tile_format != "auto" && !ParseTileEncoding(o.tile_format)) {
+    throw UsageError("--tile-format must be auto, png, deflate or raw, got '" + o.tile_format +
+                     "'");
+  }
+  const std::optional<ResampleFilter> filter = ParseResampleFilter(o.filter);
+  if (!filter) {
+    throw UsageError("unknown filter '" + o.filter + "' (known: nearest, bilinear, bicubic)");
+  }
+  if (o.memory_mb < 1) throw UsageError("--memory-mb must be at least 1");
+  const Mapping mapping = MappingFromOptions(o.method, o.param);
+  const Body body = BodyFromOption(o.body);
+  po.output = o.output;
+  po.layout = {o.tile_size, o.border};
+  po.max_level = o.max_level;
+  po.elevation_type = *type;
+  po.scale = o.scale;
+  po.offset = o.offset;
+  po.resample.filter = *filter;
+  po.threads = o.threads;
+  po.force = o.force;
+  po.resume = o.resume;
+  po.memory_budget = static_cast<std::size_t>(o.memory_mb) << 20;
+  po.input_path = o.input;
+  // Checks that do not need the input first, so that a usage error never
+  // waits for a large file.
+  po.imagery = false;
+  po.elevation_type = TileDataType::kFloat32;
+  po.encoding = TileEncoding::kDeflate;
+  try {
+    po.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  po.elevation_type = *type;
+
+  const OpenedRaster raster = OpenRasterInput(o.input, o.raster);
+  po.imagery = raster.imagery;
+  if (po.imagery && o.data_type != "float32") {
+    throw UsageError("--data-type applies to elevation; '" + o.input + "' is imagery");
+  }
+  if (o.tile_format == "auto") {
+    po.encoding = po.imagery || *type == TileDataType::kInt16 ? TileEncoding::kPng
+                                                              : TileEncoding::kDeflate;
+  } else {
+    po.encoding = *ParseTileEncoding(o.tile_format);
+  }
+  try {
+    po.Validate();
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  if (!po.max_level) {
+    const RasterSpec& spec = raster.source->spec();
+    const int level = ChooseMaxLevel(spec.geo, mapping, o.tile_size);
+    const double km = body.equatorial_radius() / 1000;
+    std::printf("max level %d (chosen: input pixels %.3g km, level %d pixels at most %.3g km; "
+                "--max-level overrides)\n",
+                level, std::min(spec.geo.lat_step, spec.geo.lon_step) * std::numbers::pi / 180 * km, level,
+                MaxPixelAngle(mapping, o.tile_size, level) * km);
+    std::fflush(stdout);
+  }
+  ProgressLine line;
+  if (isatty(2)) po.progress = [&line](const BuildProgress& p) { line(p); };
+  BuildResult r;
+  try {
+    r = BuildPyramid(*raster.source, body, mapping, po);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(e.what());
+  }
+  const PyramidManifest& m = r.manifest;
+  if (r.already_complete) {
+    std::printf("pyramid %s is already complete (%llu tiles)\n", o.output.c_str(),
+                static_cast<unsigned long long>(m.total_tiles()));
+    return 0;
+  }
+  const BuildTimings& t = r.timings;
+  std::printf("wrote %s pyramid %s: levels 0..%d, %llu tiles of %d+2x%d px (%s, %s), "
+              "%llu written, %llu kept from the interrupted build\n",
+              StoreFormatName(po.store), o.output.c_str(), m.max_level,
+              static_cast<unsigned long long>(m.total_tiles()), o.tile_size, o.border,
+              TileDataTypeName(m.format.type), TileEncodingName(m.format.encoding),
+              static_cast<unsigned long long>(r.tiles_written),
+              static_cast<unsigned long long>(r.tiles_skipped));
+  std::printf("time %.2f s, %.1f Mpixel/s; thread-seconds: resample %.2f, mip %.2f, "
+              "borders %.2f, encode %.2f, write %.2f\n",
+              t.wall, r.pixels / t.wall / 1e6, t.resample, t.mip, t.borders, t.encode, t.write);
+  std::printf("look at it: planet-tile info %s; planet-tile verify %s; planet-tile sample "
+              "--pyramid %s --lat 27.988 --lon 86.925\n",
+              o.output.c_str(), o.output.c_str(), o.output.c_str());
+  return 0;
+}
+
+}  // namespace
+
+void AddBuildCommand(CLI::App& app, Runner& run) {
+  auto o = std::make_shared<BuildOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "build",
+      "Build a pyramid: per cube face a mipmap quadtree of tiles with borders copied from "
+      "their neighbours (seamless across cube edges), as a directory or a SQLite archive");
+  cmd->add_option("input", o->input, "Input raster (GeoTIFF, or an image with --extent/--global)")
+      ->required();
+  cmd->add_option("-o,--output", o->output, "Output pyramid (directory or archive file)")
+      ->required();
+  cmd->add_option("--format", o->format, "directory or archive (one SQLite file)")
+      ->capture_default_str();
+  cmd->add_option("--tile-size", o->tile_size, "Interior pixels per tile side: 64..1024, a "
+                                               "power of two")
+      ->capture_default_str();
+  cmd->add_option("--border", o->border, "Border pixels on each side, 1..4")->capture_default_str();
+  cmd->add_option("--max-level", o->max_level,
+                  "Deepest level (default: the first whose pixels are as fine as the input's)");
+  cmd->add_option("--data-type", o->data_type, "Elevation samples: float32 or int16")
+      ->capture_default_str();
+  cmd->add_option("--scale", o->scale, "int16: value = code * scale + offset")
+      ->capture_default_str();
+  cmd->add_option("--offset", o->offset, "int16: value = code * scale + offset")
+      ->capture_default_str();
+  cmd->add_option("--tile-format", o->tile_format,
+                  "Tile encoding: auto, png (imagery, int16), deflate or raw (float32)")
+      ->capture_default_str();
+  AddMappingOptions(*cmd, o->method, o->param);
+  cmd->get_option("--method")->default_str("qsc");
+  AddBodyOption(*cmd, o->body);
+  cmd->add_option("--filter", o->filter, "nearest, bilinear or bicubic")->capture_default_str();
+  AddRasterInputOptions(*cmd, o->raster);
+  cmd->add_option("-j,--threads", o->threads, "Worker threads (0: all cores)")
+      ->capture_default_str();
+  cmd->add_option("--memory-mb", o->memory_mb,
+                  "Interiors of a level kept in memory up to this size, else in a temporary file")
+      ->capture_default_str();
+  cmd->add_flag("--force", o->force, "Replace an existing output (or interrupted build)");
+  cmd->add_flag("--resume", o->resume,
+                "Finish an interrupted build of the same input and options");
+  cmd->callback([&run, o] { run = [o] { return RunBuild(*o); }; });
+}
+
+}  // namespace planet::cli
