@@ -1,0 +1,245 @@
+// Tile codecs, manifests and both store formats.
+#include "planet/store.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <limits>
+
+#include "planet/raster.h"
+
+namespace planet {
+namespace {
+
+namespace fs = std::filesystem;
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+TileFormat Format(TileDataType type, TileEncoding enc, int n = 64, int b = 1) {
+  TileFormat f;
+  f.layout = {n, b};
+  f.type = type;
+  f.encoding = enc;
+  return f;
+}
+
+std::vector<float> Ramp(const TileFormat& f) {
+  std::vector<float> v(f.sample_count());
+  for (std::size_t i = 0; i < v.size(); ++i) v[i] = std::sin(i * 0.01f) * 3000.0f + 0.25f;
+  v[7] = kNaN;
+  return v;
+}
+
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() /
+                     ("planet_store_" + std::to_string(getpid()) + "_" + name);
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string FileBytes(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+TEST(TileCodec, Float32RawAndDeflateAreExact) {
+  for (TileEncoding e : {TileEncoding::kRaw, TileEncoding::kDeflate}) {
+    const TileFormat f = Format(TileDataType::kFloat32, e);
+    const std::vector<float> v = Ramp(f);
+    const EncodedTile t = EncodeElevationTile(f, v);
+    if (e == TileEncoding::kRaw) {
+      EXPECT_EQ(t.bytes.size(), v.size() * 4);
+    }
+    const TileImage img = DecodeTile(f, t.bytes, "test");
+    ASSERT_EQ(img.values.size(), v.size());
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (std::isnan(v[i])) {
+        EXPECT_TRUE(std::isnan(img.values[i]));
+      } else {
+        EXPECT_EQ(img.values[i], v[i]);
+      }
+    }
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    for (float x : v) {
+      if (!std::isnan(x)) lo = std::min(lo, x), hi = std::max(hi, x);
+    }
+    EXPECT_EQ(t.range.min, lo);
+    EXPECT_EQ(t.range.max, hi);
+  }
+}
+
+TEST(TileCodec, Int16QuantisesWithScaleOffsetAndKeepsNodata) {
+  TileFormat f = Format(TileDataType::kInt16, TileEncoding::kPng);
+  f.scale = 0.5;
+  f.offset = -100;
+  std::vector<float> v(f.sample_count(), 0.0f);
+  v[0] = kNaN;
+  v[1] = -100.0f;     // code 0
+  v[2] = 1000.26f;    // 2200.52 -> code 2201 -> 1000.5
+  v[3] = 1e9f;        // clamped to 32767 -> 16283.5
+  const EncodedTile t = EncodeElevationTile(f, v);
+  ASSERT_EQ(std::string(t.bytes.begin() + 1, t.bytes.begin() + 4), "PNG");
+  const TileImage img = DecodeTile(f, t.bytes, "test");
+  EXPECT_TRUE(std::isnan(img.values[0]));
+  EXPECT_EQ(img.values[1], -100.0f);
+  EXPECT_EQ(img.values[2], 1000.5f);
+  EXPECT_EQ(img.values[3], 16283.5f);
+  EXPECT_EQ(img.values[4], 0.0f);
+  EXPECT_EQ(t.range.min, -100.0f);
+  EXPECT_EQ(t.range.max, 16283.5f);
+}
+
+TEST(TileCodec, Rgba8PngRoundTripsAndIsDeterministic) {
+  const TileFormat f = Format(TileDataType::kRgba8, TileEncoding::kPng);
+  std::vector<std::uint8_t> px(f.sample_count());
+  for (std::size_t i = 0; i < px.size(); ++i) px[i] = static_cast<std::uint8_t>(i * 7 + i / 97);
+  const EncodedTile a = EncodeImageryTile(f, px), b = EncodeImageryTile(f, px);
+  EXPECT_EQ(a.bytes, b.bytes);
+  const TileImage img = DecodeTile(f, a.bytes, "test");
+  ASSERT_EQ(img.channels, 4);
+  for (std::size_t i = 0; i < px.size(); ++i) ASSERT_EQ(img.values[i], px[i]) << i;
+}
+
+TEST(TileCodec, RejectsWrongSizesAndCorruptBytes) {
+  const TileFormat f = Format(TileDataType::kFloat32, TileEncoding::kDeflate);
+  EXPECT_THROW(EncodeElevationTile(f, std::vector<float>(10)), std::invalid_argument);
+  EncodedTile t = EncodeElevationTile(f, Ramp(f));
+  t.bytes.resize(t.bytes.size() / 2);
+  EXPECT_THROW(DecodeTile(f, t.bytes, "half"), InputError);
+  const TileFormat p = Format(TileDataType::kRgba8, TileEncoding::kPng);
+  const std::vector<std::uint8_t> junk(100, 42);
+  EXPECT_THROW(DecodeTile(p, junk, "junk"), InputError);
+  // A PNG of the wrong size for the manifest.
+  const TileFormat small = Format(TileDataType::kRgba8, TileEncoding::kPng, 64, 2);
+  const EncodedTile other = EncodeImageryTile(small, std::vector<std::uint8_t>(small.sample_count()));
+  EXPECT_THROW(DecodeTile(p, other.bytes, "size"), InputError);
+  EXPECT_FALSE(Format(TileDataType::kFloat32, TileEncoding::kPng).valid());
+  EXPECT_FALSE(Format(TileDataType::kRgba8, TileEncoding::kRaw).valid());
+}
+
+PyramidManifest SampleManifest() {
+  PyramidManifest m;
+  m.body = "moon";
+  m.mapping = "tangent";
+  m.mapping_param = 0.8;
+  m.format = Format(TileDataType::kInt16, TileEncoding::kPng, 128, 2);
+  m.format.scale = 0.25;
+  m.format.offset = -3;
+  m.max_level = 1;
+  m.value_min = -5;
+  m.value_max = 12.5;
+  m.global = false;
+  m.west = 10;
+  m.east = 20;
+  m.south = -5;
+  m.north = 5;
+  m.levels = {{0, 1}, {1, 2}};
+  m.input_name = "in.tif";
+  m.input_size = 1234;
+  m.input_crc32 = "0badf00d";
+  m.build_options = R"({"filter":"bilinear"})";
+  return m;
+}
+
+TEST(Manifest, JsonRoundTripsAndRejectsOtherVersions) {
+  const PyramidManifest m = SampleManifest();
+  const std::string json = m.ToJson();
+  EXPECT_EQ(json.find("time"), std::string::npos);  // no timestamps
+  const PyramidManifest r = PyramidManifest::FromJson(json, "m");
+  EXPECT_EQ(r.ToJson(), json);
+  EXPECT_EQ(r.GetMapping().ToString(), "tangent(0.8)");
+  EXPECT_EQ(r.GetBody(), Body::Moon());
+  EXPECT_EQ(r.total_tiles(), 3u);
+  std::string v2 = json;
+  v2.replace(v2.find("\"format_version\": 1"), 19, "\"format_version\": 2");
+  EXPECT_THROW(PyramidManifest::FromJson(v2, "m"), InputError);
+  EXPECT_THROW(PyramidManifest::FromJson("{", "m"), InputError);
+  EXPECT_THROW(PyramidManifest::FromJson(R"({"format":"planet-pyramid"})", "m"), InputError);
+}
+
+// Writes three tiles (in the given order) and finishes the store.
+void WriteStore(StoreFormat store, const fs::path& staging, const fs::path& out,
+                const std::vector<TileKey>& order) {
+  const PyramidManifest m = [] {
+    PyramidManifest x = SampleManifest();
+    x.format = Format(TileDataType::kFloat32, TileEncoding::kDeflate);
+    x.global = true;
+    x.levels = {{0, 6}};
+    x.max_level = 0;
+    return x;
+  }();
+  auto w = TileWriter::Create(store, m.format, staging.string(), false);
+  std::vector<std::pair<TileKey, TileValueRange>> ranges;
+  for (const TileKey& k : order) {
+    std::vector<float> v(m.format.sample_count(), static_cast<float>(k.face()));
+    const EncodedTile t = EncodeElevationTile(m.format, v);
+    w->Put(k, t);
+    ranges.emplace_back(k, t.range);
+  }
+  w->Flush();  // the archive commits in batches: Has sees committed tiles
+  EXPECT_TRUE(w->Has(order.front()));
+  w->Finish(m, ranges, out.string());
+}
+
+TEST(Stores, BothFormatsReadBackTheSameTilesAndArchivesIgnoreInsertionOrder) {
+  const fs::path d = TempDir("formats");
+  std::vector<TileKey> keys;
+  for (Face f = 0; f < 6; ++f) keys.emplace_back(f, 0, 0, 0);
+  std::vector<TileKey> reversed(keys.rbegin(), keys.rend());
+  WriteStore(StoreFormat::kDirectory, d / "dir.partial", d / "dir", keys);
+  WriteStore(StoreFormat::kArchive, d / "a.partial", d / "a.sqlite", keys);
+  WriteStore(StoreFormat::kArchive, d / "b.partial", d / "b.sqlite", reversed);
+  EXPECT_FALSE(fs::exists(d / "dir.partial"));
+  EXPECT_FALSE(fs::exists(d / "a.partial"));
+  EXPECT_EQ(FileBytes(d / "a.sqlite"), FileBytes(d / "b.sqlite"));
+  for (const std::string name : {"dir", "a.sqlite"}) {
+    auto s = TileStore::Open((d / name).string());
+    EXPECT_EQ(s->format(), name == "dir" ? StoreFormat::kDirectory : StoreFormat::kArchive);
+    const auto ids = s->TileIds(0);
+    ASSERT_EQ(ids.size(), 6u);
+    EXPECT_TRUE(std::is_sorted(ids.begin(), ids.end()));
+    for (const TileKey& k : keys) {
+      const auto img = s->ReadTile(k);
+      ASSERT_TRUE(img) << name << " " << k.ToString();
+      EXPECT_EQ(img->at(3, 5), static_cast<float>(k.face()));
+      const auto r = s->ValueRange(k);
+      ASSERT_TRUE(r);
+      EXPECT_EQ(r->min, static_cast<float>(k.face()));
+    }
+    EXPECT_FALSE(s->ReadTile(TileKey(0, 1, 0, 0)));
+    EXPECT_TRUE(s->TileIds(1).empty());
+  }
+  EXPECT_THROW(TileStore::Open((d / "missing").string()), InputError);
+  std::ofstream((d / "junk.bin").string()) << "not a pyramid";
+  EXPECT_THROW(TileStore::Open((d / "junk.bin").string()), InputError);
+  fs::remove_all(d);
+}
+
+TEST(Stores, ArchiveResumeKeepsCommittedTiles) {
+  const fs::path d = TempDir("resume");
+  const TileFormat f = Format(TileDataType::kFloat32, TileEncoding::kRaw);
+  {
+    auto w = TileWriter::Create(StoreFormat::kArchive, f, (d / "s").string(), false);
+    w->Put(TileKey(2, 0, 0, 0), EncodeElevationTile(f, std::vector<float>(f.sample_count(), 1)));
+    w->Flush();
+    w->Put(TileKey(3, 0, 0, 0), EncodeElevationTile(f, std::vector<float>(f.sample_count(), 1)));
+    // destroyed without Flush: tile 3 was never committed
+  }
+  auto w = TileWriter::Create(StoreFormat::kArchive, f, (d / "s").string(), true);
+  EXPECT_TRUE(w->Has(TileKey(2, 0, 0, 0)));
+  EXPECT_FALSE(w->Has(TileKey(3, 0, 0, 0)));
+  fs::remove_all(d);
+}
+
+TEST(Stores, DirectoryPathsFollowTheKey) {
+  EXPECT_EQ(DirectoryTilePath(TileKey(4, 3, 5, 2), Format(TileDataType::kFloat32, TileEncoding::kDeflate)),
+            "tiles/4/3/5/2.f32z");
+  EXPECT_EQ(DirectoryTilePath(TileKey(0, 0, 0, 0), Format(TileDataType::kRgba8, TileEncoding::kPng)),
+            "tiles/0/0/0/0.png");
+}
+
+}  // namespace
+}  // namespace planet
