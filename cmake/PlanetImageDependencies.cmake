@@ -20,7 +20,8 @@ if(NOT TARGET planet_geotiff)
     INTERFACE_INCLUDE_DIRECTORIES "${GEOTIFF_INCLUDE_DIR}/.."
     INTERFACE_LINK_LIBRARIES "${GEOTIFF_LIBRARY};TIFF::TIFF")
 endif()
-# Tile stores: PNG and zlib tile encodings, SQLite archives.
+# Tile stores: PNG, zlib and Zstandard tile encodings, SQLite archives.
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
+find_package(zstd CONFIG REQUIRED)
 find_package(SQLite3 REQUIRED)

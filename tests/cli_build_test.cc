@@ -86,7 +86,7 @@ TEST_F(CliBuild, BuildsAPyramidThatVerifiesAndDescribesItself) {
   EXPECT_EQ(j["mapping"]["method"], "qsc");
   EXPECT_EQ(j["levels"][2]["tiles"], 96);
   EXPECT_EQ(j["data_type"], "float32");
-  EXPECT_EQ(j["encoding"], "deflate");
+  EXPECT_EQ(j["encoding"], "zstd");
   EXPECT_LT(j["value_range"][0].get<double>(), -8000);
   EXPECT_GT(j["value_range"][1].get<double>(), 5000);
   EXPECT_EQ(j["input"]["size"], fs::file_size(kEtopo));
@@ -159,7 +159,7 @@ TEST_F(CliBuild, KilledDirectoryBuildLeavesOnlyWholeTilesAndResumesToTheSameByte
   const std::vector<std::string> opts = {"-j", "1", "--max-level", "3"};
   ASSERT_EQ(RunPlanetTile(Build("ref", opts)).status, 0);
   const fs::path staging = Path("p.partial");
-  ASSERT_TRUE(KillWhen(Build("p", opts), [&] { return CountFiles(staging, ".f32z") >= 40; }))
+  ASSERT_TRUE(KillWhen(Build("p", opts), [&] { return CountFiles(staging, ".f32s") >= 40; }))
       << "the build finished before it could be killed";
   ASSERT_TRUE(fs::exists(staging));
   EXPECT_FALSE(fs::exists(Path("p")));
@@ -168,7 +168,7 @@ TEST_F(CliBuild, KilledDirectoryBuildLeavesOnlyWholeTilesAndResumesToTheSameByte
   f.layout = {64, 1};
   std::size_t whole = 0;
   for (const auto& e : fs::recursive_directory_iterator(staging)) {
-    if (e.path().extension() != ".f32z") continue;
+    if (e.path().extension() != ".f32s") continue;
     std::ifstream in(e.path(), std::ios::binary);
     const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
                                           std::istreambuf_iterator<char>());
@@ -244,8 +244,8 @@ TEST_F(CliBuild, UsageErrorsExitTwoWithOneMessage) {
       {{"--format", "zip"}, "--format must be directory or archive, got 'zip'"},
       {{"--data-type", "uint8"}, "--data-type must be float32 or int16, got 'uint8'"},
       {{"--tile-format", "png"},
-       "--tile-format png cannot hold float32 tiles (rgba8 and int16: png; float32: deflate "
-       "or raw)"},
+       "--tile-format png cannot hold float32 tiles (rgba8 and int16: png; float32: zstd, "
+       "deflate or raw)"},
       {{"--data-type", "int16", "--scale", "0"}, "--scale must be a positive number"},
       {{"--force", "--resume"}, "give --force or --resume, not both"},
   };
@@ -349,7 +349,7 @@ TEST_F(CliBuild, QueryLocatesAPlaceInThePyramid) {
   EXPECT_EQ(p["format"], "directory");
   EXPECT_TRUE(p["present"].get<bool>());
   const std::string path = p["path"].get<std::string>();
-  EXPECT_EQ(path, "tiles/" + j["key"].get<std::string>() + ".f32z");
+  EXPECT_EQ(path, "tiles/" + j["key"].get<std::string>() + ".f32s");
   EXPECT_TRUE(fs::exists(Path("p/" + path)));
   EXPECT_EQ(p["stored_size"], 68);
   EXPECT_GE(p["pixel"][0].get<double>(), 2.0);

@@ -46,7 +46,7 @@ std::string FileBytes(const fs::path& p) {
 }
 
 TEST(TileCodec, Float32RawAndDeflateAreExact) {
-  for (TileEncoding e : {TileEncoding::kRaw, TileEncoding::kDeflate}) {
+  for (TileEncoding e : {TileEncoding::kRaw, TileEncoding::kDeflate, TileEncoding::kZstd}) {
     const TileFormat f = Format(TileDataType::kFloat32, e);
     const std::vector<float> v = Ramp(f);
     const EncodedTile t = EncodeElevationTile(f, v);
@@ -104,11 +104,13 @@ TEST(TileCodec, Rgba8PngRoundTripsAndIsDeterministic) {
 }
 
 TEST(TileCodec, RejectsWrongSizesAndCorruptBytes) {
-  const TileFormat f = Format(TileDataType::kFloat32, TileEncoding::kDeflate);
-  EXPECT_THROW(EncodeElevationTile(f, std::vector<float>(10)), std::invalid_argument);
-  EncodedTile t = EncodeElevationTile(f, Ramp(f));
-  t.bytes.resize(t.bytes.size() / 2);
-  EXPECT_THROW(DecodeTile(f, t.bytes, "half"), InputError);
+  for (TileEncoding e : {TileEncoding::kRaw, TileEncoding::kDeflate, TileEncoding::kZstd}) {
+    const TileFormat f = Format(TileDataType::kFloat32, e);
+    EXPECT_THROW(EncodeElevationTile(f, std::vector<float>(10)), std::invalid_argument);
+    EncodedTile t = EncodeElevationTile(f, Ramp(f));
+    t.bytes.resize(t.bytes.size() / 2);
+    EXPECT_THROW(DecodeTile(f, t.bytes, "half"), InputError);
+  }
   const TileFormat p = Format(TileDataType::kRgba8, TileEncoding::kPng);
   const std::vector<std::uint8_t> junk(100, 42);
   EXPECT_THROW(DecodeTile(p, junk, "junk"), InputError);

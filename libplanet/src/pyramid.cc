@@ -7,6 +7,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -106,6 +107,13 @@ class InteriorStore {
       if (w <= 0) throw std::runtime_error("cannot write the temporary interior file (disk full?)");
       done += static_cast<std::size_t>(w);
     }
+  }
+  /// The floats of `slot`: a view into memory, or read into `buffer`.
+  const float* View(std::size_t slot, std::vector<float>& buffer) const {
+    if (fd_ < 0) return memory_.data() + slot * floats_;
+    buffer.resize(floats_);
+    Read(slot, buffer.data());
+    return buffer.data();
   }
   void Read(std::size_t slot, float* data) const {
     if (fd_ < 0) {
@@ -301,7 +309,7 @@ void PyramidBuildOptions::Validate() const {
   if (!f.valid()) {
     throw std::invalid_argument(std::string("--tile-format ") + TileEncodingName(encoding) +
                                 " cannot hold " + TileDataTypeName(f.type) +
-                                " tiles (rgba8 and int16: png; float32: deflate or raw)");
+                                " tiles (rgba8 and int16: png; float32: zstd, deflate or raw)");
   }
   if (threads < 0) throw std::invalid_argument("-j must be at least 1 (0: all cores)");
   if (force && resume) throw std::invalid_argument("give --force or --resume, not both");
@@ -455,7 +463,14 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   // Per-worker scratch, reused (first touches of fresh memory are slow).
   struct Scratch {
     std::vector<float> interior, child, tile;
-    std::unordered_map<std::size_t, std::vector<float>> neighbours;
+    // Neighbour interiors of the tile in hand (at most 8), buffers reused.
+    struct Neighbour {
+      std::size_t slot = 0;
+      const float* data = nullptr;
+      std::vector<float> buffer;
+    };
+    std::array<Neighbour, 9> neighbours;
+    int neighbour_count = 0;
   };
   std::vector<Scratch> scratch(threads);
   for (Scratch& s : scratch) {
@@ -542,20 +557,32 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
                       &s.interior[j * static_cast<std::size_t>(n) * channels],
                       sizeof(float) * n * channels);
         }
-        s.neighbours.clear();
+        s.neighbour_count = 0;
+        TileKey last_key = key;
+        const float* last = nullptr;
         for (int j = 0; j < size; ++j) {
-          for (int i = 0; i < size; ++i) {
-            if (i >= b && i < n + b && j >= b && j < n + b) continue;
+          const bool inner_row = j >= b && j < n + b;
+          for (int i = 0; i < size; i = (inner_row && i == b - 1) ? n + b : i + 1) {
             const BorderSource src = BorderSourcePixel(key, format.layout, i, j);
-            const std::ptrdiff_t si = IndexOf(keys, src.source);
-            if (si < 0) continue;  // no such tile: no data
-            auto it = s.neighbours.find(static_cast<std::size_t>(si));
-            if (it == s.neighbours.end()) {
-              it = s.neighbours.emplace(static_cast<std::size_t>(si), std::vector<float>(interior_floats)).first;
-              current->Read(static_cast<std::size_t>(si), it->second.data());
+            if (!(src.source == last_key) || !last) {
+              last_key = src.source;
+              last = nullptr;
+              const std::ptrdiff_t si = IndexOf(keys, src.source);
+              if (si >= 0) {
+                const auto slot = static_cast<std::size_t>(si);
+                int found = 0;
+                while (found < s.neighbour_count && s.neighbours[found].slot != slot) ++found;
+                if (found == s.neighbour_count) {
+                  Scratch::Neighbour& nb = s.neighbours[s.neighbour_count++];
+                  nb.slot = slot;
+                  nb.data = current->View(slot, nb.buffer);
+                }
+                last = s.neighbours[found].data;
+              }
             }
+            if (!last) continue;  // no such tile: no data
             std::memcpy(&s.tile[(j * static_cast<std::size_t>(size) + i) * channels],
-                        &it->second[(src.y * static_cast<std::size_t>(n) + src.x) * channels],
+                        &last[(src.y * static_cast<std::size_t>(n) + src.x) * channels],
                         sizeof(float) * channels);
           }
         }

@@ -69,7 +69,7 @@ int RunBuild(const BuildOptions& o) {
     throw UsageError("--data-type must be float32 or int16, got '" + o.data_type + "'");
   }
   if (o.tile_format != "auto" && !ParseTileEncoding(o.tile_format)) {
-    throw UsageError("--tile-format must be auto, png, deflate or raw, got '" + o.tile_format +
+    throw UsageError("--tile-format must be auto, png, zstd, deflate or raw, got '" + o.tile_format +
                      "'");
   }
   const std::optional<ResampleFilter> filter = ParseResampleFilter(o.filter);
@@ -95,7 +95,7 @@ int RunBuild(const BuildOptions& o) {
   // waits for a large file.
   po.imagery = false;
   po.elevation_type = TileDataType::kFloat32;
-  po.encoding = TileEncoding::kDeflate;
+  po.encoding = TileEncoding::kZstd;
   try {
     po.Validate();
   } catch (const std::invalid_argument& e) {
@@ -110,7 +110,7 @@ int RunBuild(const BuildOptions& o) {
   }
   if (o.tile_format == "auto") {
     po.encoding = po.imagery || *type == TileDataType::kInt16 ? TileEncoding::kPng
-                                                              : TileEncoding::kDeflate;
+                                                              : TileEncoding::kZstd;
   } else {
     po.encoding = *ParseTileEncoding(o.tile_format);
   }
@@ -187,7 +187,7 @@ void AddBuildCommand(CLI::App& app, Runner& run) {
   cmd->add_option("--offset", o->offset, "int16: value = code * scale + offset")
       ->capture_default_str();
   cmd->add_option("--tile-format", o->tile_format,
-                  "Tile encoding: auto, png (imagery, int16), deflate or raw (float32)")
+                  "Tile encoding: auto, png (imagery, int16), zstd, deflate or raw (float32)")
       ->capture_default_str();
   AddMappingOptions(*cmd, o->method, o->param);
   cmd->get_option("--method")->default_str("qsc");

@@ -85,7 +85,7 @@ struct PyramidBuildOptions {
   std::optional<int> max_level;              ///< unset: ChooseMaxLevel
   bool imagery = false;                      ///< the input's kind (RasterSpec::imagery)
   TileDataType elevation_type = TileDataType::kFloat32;  ///< elevation: kFloat32 or kInt16
-  TileEncoding encoding = TileEncoding::kDeflate;        ///< kPng for rgba8 and int16
+  TileEncoding encoding = TileEncoding::kZstd;           ///< kPng for rgba8 and int16
   double scale = 1, offset = 0;              ///< int16: value = code * scale + offset
   ResampleOptions resample;                  ///< filter and accuracy; `threads` ignored
   int threads = 0;                           ///< worker threads; 0 = all cores

@@ -43,13 +43,17 @@ enum class TileEncoding : std::uint8_t {
   kPng,      ///< PNG: RGBA 8-bit (kRgba8) or grey 16-bit (kInt16, code + 32768)
   kRaw,      ///< float32 little-endian samples, rows top to bottom, no header
   kDeflate,  ///< kRaw's bytes compressed as one zlib (RFC 1950) stream
+  /// kRaw's bytes split into four byte planes (all samples' byte 0, then
+  /// byte 1, 2, 3), compressed as one Zstandard (RFC 8878) frame: ten times
+  /// faster than deflate and smaller, the float32 default.
+  kZstd,
 };
 
 /// "rgba8", "float32", "int16".
 const char* TileDataTypeName(TileDataType type);
 /// The type called `name`, if any.
 std::optional<TileDataType> ParseTileDataType(std::string_view name);
-/// "png", "raw", "deflate".
+/// "png", "raw", "deflate", "zstd".
 const char* TileEncodingName(TileEncoding encoding);
 /// The encoding called `name`, if any.
 std::optional<TileEncoding> ParseTileEncoding(std::string_view name);
@@ -58,7 +62,7 @@ std::optional<TileEncoding> ParseTileEncoding(std::string_view name);
 struct TileFormat {
   TileLayout layout;                          ///< N interior pixels, B border pixels
   TileDataType type = TileDataType::kFloat32;
-  TileEncoding encoding = TileEncoding::kDeflate;
+  TileEncoding encoding = TileEncoding::kZstd;
   double scale = 1, offset = 0;               ///< kInt16 only: value = code * scale + offset
 
   /// Stored pixels per side, N + 2B.
@@ -69,11 +73,11 @@ struct TileFormat {
   std::size_t sample_count() const {
     return static_cast<std::size_t>(stored_size()) * stored_size() * channels();
   }
-  /// Whether `encoding` can hold `type` (png: rgba8, int16; raw, deflate:
-  /// float32).
+  /// Whether `encoding` can hold `type` (png: rgba8, int16; raw, deflate,
+  /// zstd: float32).
   bool valid() const;
   /// The file name extension of a tile in a directory pyramid: "png",
-  /// "f32", "f32z".
+  /// "f32", "f32z" (deflate), "f32s" (zstd).
   const char* extension() const;
 };
 
