@@ -454,6 +454,7 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   PhaseClock t_resample, t_mip, t_borders, t_encode, t_write;
   BuildProgress progress;
   progress.total = m.total_tiles();
+  progress.to_resample = tiles[max_level].size();
   std::mutex progress_mutex;
   std::vector<std::pair<TileKey, TileValueRange>> ranges;
   ranges.reserve(progress.total);
@@ -497,6 +498,11 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
           ro.threads = 1;
           Resample(source, body, mapping, grid, ro, s.interior.data());
           t_resample.Add(t0);
+          if (o.progress) {
+            std::lock_guard lock(progress_mutex);
+            ++progress.resampled;
+            o.progress(progress);
+          }
         } else {
           const auto t0 = Clock::now();
           std::fill(s.interior.begin(), s.interior.end(), kNaN);

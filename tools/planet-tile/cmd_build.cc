@@ -33,22 +33,26 @@ struct BuildOptions {
   bool force = false, resume = false;
 };
 
-// Tiles done / total, rate and ETA on one terminal line, at most 10 times a
-// second.
+// Tiles resampled and done / total, rate and ETA on one terminal line, at
+// most 10 times a second.
 class ProgressLine {
  public:
   void operator()(const BuildProgress& p) {
     const auto now = std::chrono::steady_clock::now();
-    if (p.done != p.total && now - last_ < std::chrono::milliseconds(100)) return;
+    const bool finished = p.done == p.total;
+    if (!finished && now - last_ < std::chrono::milliseconds(100)) return;
     last_ = now;
     const double s = std::chrono::duration<double>(now - start_).count();
     const double rate = s > 0 ? (p.done - p.skipped) / s : 0;
-    const double eta = rate > 0 ? (p.total - p.done) / rate : 0;
-    std::fprintf(stderr, "\rtiles %llu/%llu (%.0f%%)  %.1f tiles/s  ETA %.0f s   ",
+    const double f = p.fraction();
+    const double eta = f > 0 ? s * (1 - f) / f : 0;
+    std::fprintf(stderr,
+                 "\rresampled %llu/%llu, tiles %llu/%llu (%.0f%%)  %.1f tiles/s  ETA %.0f s   ",
+                 static_cast<unsigned long long>(p.resampled),
+                 static_cast<unsigned long long>(p.to_resample),
                  static_cast<unsigned long long>(p.done),
-                 static_cast<unsigned long long>(p.total),
-                 p.total ? 100.0 * p.done / p.total : 100.0, rate, eta);
-    if (p.done == p.total) std::fprintf(stderr, "\n");
+                 static_cast<unsigned long long>(p.total), 100.0 * f, rate, eta);
+    if (finished) std::fprintf(stderr, "\n");
   }
 
  private:

@@ -1,5 +1,6 @@
 // planet-tile sample: the value of a pyramid at places (bilinear, seamless
 // across tile and face edges).
+#include <charconv>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -19,6 +20,13 @@ struct SampleOptions {
   std::optional<int> level;
   bool json = false;
 };
+
+// The shortest text that reads back as `x`.
+std::string Shortest(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  return std::string(buf, r.ptr);
+}
 
 double Number(const std::string& what, const std::string& text) {
   const std::optional<double> x = ParseDouble(text);
@@ -43,7 +51,7 @@ std::string Format(const TileStore& store, double lat, double lon, const Pyramid
     }
     return j.dump() + "\n";
   }
-  std::string out = FormatDouble17(lat) + " " + FormatDouble17(lon);
+  std::string out = Shortest(lat) + " " + Shortest(lon);
   if (!s.valid) return out + (s.present ? " nodata\n" : " nodata (no tile)\n");
   char buf[64];
   for (double v : s.values) {

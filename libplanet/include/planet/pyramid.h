@@ -71,10 +71,18 @@ int ChooseMaxLevel(const GeoReference& geo, const Mapping& mapping, int tile_siz
 std::vector<std::vector<TileKey>> PyramidTiles(const Body& body, const Mapping& mapping,
                                                const Extent& extent, bool global, int max_level);
 
-/// Progress of a build: tiles finished (written or found complete) of all.
+/// Progress of a build: the deepest level's tiles resampled, and tiles
+/// finished (written, or found complete by a resume) of all levels.
 struct BuildProgress {
-  std::uint64_t done = 0, total = 0;
+  std::uint64_t resampled = 0, to_resample = 0;  ///< deepest level, resampled of all
+  std::uint64_t done = 0, total = 0;             ///< finished of all tiles
   std::uint64_t skipped = 0;  ///< of `done`, tiles a resume found complete
+  /// Fraction of the whole build's work done, in [0, 1] (resampling a tile
+  /// counted as much as finishing one).
+  double fraction() const {
+    const double all = static_cast<double>(to_resample + total);
+    return all > 0 ? static_cast<double>(resampled + done) / all : 1.0;
+  }
 };
 
 /// Options of BuildPyramid.
