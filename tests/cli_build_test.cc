@@ -274,6 +274,20 @@ TEST_F(CliBuild, BadInputNamesTheFileAndLeavesNothing) {
 TEST_F(CliBuild, VerifyFindsMissingCorruptAndSeamBrokenTiles) {
   ASSERT_EQ(RunPlanetTile(Build("p", {"--tile-format", "raw"})).status, 0);
   ASSERT_EQ(RunPlanetTile({"verify", Path("p")}).status, 0);
+  // A manifest that disagrees with its tiles (then put back).
+  const std::string saved = [&] {
+    std::ifstream in(Path("p/manifest.json"));
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }();
+  nlohmann::json m = nlohmann::json::parse(saved);
+  m["value_range"][1] = m["value_range"][1].get<double>() + 1;
+  std::ofstream(Path("p/manifest.json")) << m.dump(2);
+  auto r = RunPlanetTile({"verify", Path("p")});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.out.find("manifest: value_range does not match the tiles"), std::string::npos)
+      << r.out;
+  std::ofstream(Path("p/manifest.json")) << saved;
+  ASSERT_EQ(RunPlanetTile({"verify", Path("p")}).status, 0);
   // A border value changed: the seam no longer matches.
   const fs::path tile = Path("p/tiles/0/2/1/1.f32");
   {
@@ -282,7 +296,7 @@ TEST_F(CliBuild, VerifyFindsMissingCorruptAndSeamBrokenTiles) {
     const float v = 12345.5f;
     f.write(reinterpret_cast<const char*>(&v), 4);
   }
-  auto r = RunPlanetTile({"verify", Path("p")});
+  r = RunPlanetTile({"verify", Path("p")});
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("tile 0/2/1/1: border pixel (5, 0) differs from 0/2/1/0"),
             std::string::npos)
@@ -295,6 +309,7 @@ TEST_F(CliBuild, VerifyFindsMissingCorruptAndSeamBrokenTiles) {
   EXPECT_NE(r.out.find("level 2: 95 tiles stored, the manifest says 96"), std::string::npos)
       << r.out;
   EXPECT_NE(r.out.find("tile 0/2/1/1"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("tile 3/2/0/0 is missing"), std::string::npos) << r.out;
 }
 
 TEST_F(CliBuild, SampleIsContinuousAcrossTileAndFaceEdges) {

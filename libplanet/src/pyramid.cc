@@ -16,6 +16,7 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <list>
 #include <mutex>
@@ -733,6 +734,14 @@ std::vector<VerifyFault> VerifyPyramid(const TileStore& store, std::size_t max_f
   } catch (const InputError& e) {
     fault(e.what());
   }
+  // The tiles the manifest's coverage calls for, level by level.
+  std::vector<std::vector<TileKey>> expected;
+  try {
+    expected = PyramidTiles(m.GetBody(), m.GetMapping(), Extent{m.west, m.south, m.east, m.north},
+                            m.global, m.max_level);
+  } catch (const std::exception& e) {
+    fault(std::string("manifest: cannot list the tiles of its coverage: ") + e.what());
+  }
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   std::vector<std::uint64_t> coarser;
   for (int level = m.min_level; level <= m.max_level; ++level) {
@@ -744,6 +753,22 @@ std::vector<VerifyFault> VerifyPyramid(const TileStore& store, std::size_t max_f
     } else if (entry->tiles != ids.size()) {
       fault("level " + std::to_string(level) + ": " + std::to_string(ids.size()) +
             " tiles stored, the manifest says " + std::to_string(entry->tiles));
+    }
+    if (static_cast<std::size_t>(level) < expected.size()) {
+      std::vector<std::uint64_t> want;
+      for (const TileKey& k : expected[level]) want.push_back(k.id());
+      std::vector<std::uint64_t> missing, extra;
+      std::set_difference(want.begin(), want.end(), ids.begin(), ids.end(),
+                          std::back_inserter(missing));
+      std::set_difference(ids.begin(), ids.end(), want.begin(), want.end(),
+                          std::back_inserter(extra));
+      for (std::size_t k = 0; k < missing.size() && k < 10; ++k) {
+        fault("tile " + TileKey::FromId(missing[k]).ToString() + " is missing");
+      }
+      for (std::size_t k = 0; k < extra.size() && k < 10; ++k) {
+        fault("tile " + TileKey::FromId(extra[k]).ToString() +
+              " is not in the manifest's coverage");
+      }
     }
     const std::uint64_t all = std::uint64_t{6} << (2 * level);
     if (m.global && ids.size() != all) {

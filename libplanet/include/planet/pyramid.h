@@ -167,8 +167,9 @@ struct VerifyFault {
 };
 
 /// Checks a pyramid: the manifest is consistent (levels, counts, value
-/// range), every expected tile is present (all tiles for a global pyramid;
-/// each tile's parent), every tile decodes at the manifest's size, every
+/// range), exactly the tiles its coverage calls for are present
+/// (PyramidTiles; all tiles for a global pyramid; each tile's parent), every
+/// tile decodes at the manifest's size, every
 /// border equals the neighbours' interior samples it copies, and recorded
 /// value ranges match the tiles. Returns the faults (empty when sound); at
 /// most `max_faults` are collected.
