@@ -279,3 +279,82 @@ TEST_F(SmallBuild, ThreadCountAndResumeDoNotChangeTheArchive) {
 
 }  // namespace
 }  // namespace planet
+
+namespace planet {
+namespace {
+
+double SrgbCodeToLinear(double code) {
+  const double c = code / 255;
+  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
+}
+
+// Imagery mips average in linear light: a parent pixel's code is (within the
+// 8-bit rounding of its children) the sRGB code of the mean linear value of
+// the four children, not the mean of their codes.
+TEST(Pyramid, ImageryMipsAverageInLinearLight) {
+  const fs::path dir = TempDir("imagery");
+  testing::TestTiff tif;
+  tif.width = 512;
+  tif.height = 256;
+  tif.channels = 3;
+  tif.bits = 8;
+  tif.sample_format = SAMPLEFORMAT_UINT;
+  tif.west = -180;
+  tif.north = 90;
+  tif.lon_step = tif.lat_step = 360.0 / 512;
+  std::uint32_t seed = 12345;
+  for (int k = 0; k < 512 * 256 * 3; ++k) {
+    seed = seed * 1664525u + 1013904223u;
+    tif.values.push_back((seed >> 24) & 0xFF);
+  }
+  const std::string input = (dir / "rgb.tif").string();
+  testing::WriteTestTiff(input, tif);
+  auto src = RasterSource::Open(input);
+  ASSERT_TRUE(src->spec().imagery);
+  PyramidBuildOptions o;
+  o.output = (dir / "out").string();
+  o.layout = {64, 1};
+  o.max_level = 1;
+  o.imagery = true;
+  o.encoding = TileEncoding::kPng;
+  o.resample.filter = ResampleFilter::kNearest;
+  o.input_path = input;
+  BuildPyramid(*src, Body(), Mapping(), o);
+  auto store = TileStore::Open(o.output);
+  EXPECT_TRUE(VerifyPyramid(*store).empty());
+  int checked = 0, differs_from_code_mean = 0;
+  for (Face f = 0; f < 6; ++f) {
+    const auto parent = store->ReadTile(TileKey(f, 0, 0, 0));
+    ASSERT_TRUE(parent);
+    for (const TileKey& c : TileKey(f, 0, 0, 0).children()) {
+      const auto child = store->ReadTile(c);
+      ASSERT_TRUE(child);
+      const int ox = c.x() * 32, oy = c.y() * 32;
+      for (int j = 0; j < 32; j += 5) {
+        for (int i = 0; i < 32; i += 5) {
+          for (int ch = 0; ch < 3; ++ch) {
+            double lin = 0, codes = 0;
+            for (int d = 0; d < 4; ++d) {
+              const float v = child->at(1 + 2 * i + d % 2, 1 + 2 * j + d / 2, ch);
+              lin += SrgbCodeToLinear(v) / 4;
+              codes += v / 4.0;
+            }
+            const double want = 255 * (lin <= 0.0031308 ? lin * 12.92
+                                                        : 1.055 * std::pow(lin, 1 / 2.4) - 0.055);
+            const float got = parent->at(1 + ox + i, 1 + oy + j, ch);
+            EXPECT_NEAR(got, want, 1.5) << f << " " << i << "," << j;
+            differs_from_code_mean += std::fabs(got - codes) > 3;
+            ++checked;
+          }
+          EXPECT_EQ(parent->at(1 + ox + i, 1 + oy + j, 3), 255.0f);
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 1000);
+  EXPECT_GT(differs_from_code_mean, checked / 10);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace planet
