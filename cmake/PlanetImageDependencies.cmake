@@ -20,8 +20,11 @@ if(NOT TARGET planet_geotiff)
     INTERFACE_INCLUDE_DIRECTORIES "${GEOTIFF_INCLUDE_DIR}/.."
     INTERFACE_LINK_LIBRARIES "${GEOTIFF_LIBRARY};TIFF::TIFF")
 endif()
-# Tile stores: PNG, zlib and Zstandard tile encodings, SQLite archives.
+# Tile stores: PNG (libpng reads, libdeflate writes), zlib, Zstandard, SQLite.
 find_package(PNG REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(zstd CONFIG REQUIRED)
+# libdeflate (PNG and deflate tiles): no CMake config in Debian 12's 1.14.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(libdeflate REQUIRED QUIET IMPORTED_TARGET libdeflate)
 find_package(SQLite3 REQUIRED)

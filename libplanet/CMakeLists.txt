@@ -24,7 +24,7 @@ target_compile_features(planet PUBLIC cxx_std_20)
 target_compile_definitions(planet PRIVATE FMT_EXCEPTIONS=1)
 target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>
   PkgConfig::GeographicLib OpenImageIO::OpenImageIO planet_geotiff Threads::Threads
-  PNG::PNG ZLIB::ZLIB zstd::libzstd_shared SQLite::SQLite3 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+  PNG::PNG ZLIB::ZLIB PkgConfig::libdeflate zstd::libzstd_shared SQLite::SQLite3 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
 
 install(TARGETS planet EXPORT libplanetTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -10,6 +10,7 @@
 #include <limits>
 
 #include "planet/raster.h"
+#include <OpenImageIO/imageio.h>
 
 namespace planet {
 namespace {
@@ -101,6 +102,43 @@ TEST(TileCodec, Rgba8PngRoundTripsAndIsDeterministic) {
   const TileImage img = DecodeTile(f, a.bytes, "test");
   ASSERT_EQ(img.channels, 4);
   for (std::size_t i = 0; i < px.size(); ++i) ASSERT_EQ(img.values[i], px[i]) << i;
+}
+
+// PNG tiles are written by libplanet's own writer: another decoder
+// (OpenImageIO's, through libpng) reads the same pixels.
+TEST(TileCodec, PngTilesDecodeElsewhereToTheSamePixels) {
+  const fs::path d = TempDir("png");
+  const TileFormat rgba = Format(TileDataType::kRgba8, TileEncoding::kPng, 64, 3);
+  std::vector<std::uint8_t> px(rgba.sample_count());
+  for (std::size_t i = 0; i < px.size(); ++i) px[i] = static_cast<std::uint8_t>((i * 31) ^ (i >> 7));
+  TileFormat grey = Format(TileDataType::kInt16, TileEncoding::kPng, 64, 3);
+  std::vector<float> heights(grey.sample_count());
+  for (std::size_t i = 0; i < heights.size(); ++i) heights[i] = static_cast<float>(i % 9000) - 4500;
+  const std::pair<std::string, std::vector<std::uint8_t>> files[] = {
+      {"rgba.png", EncodeImageryTile(rgba, px).bytes},
+      {"grey.png", EncodeElevationTile(grey, heights).bytes}};
+  for (const auto& [name, bytes] : files) {
+    std::ofstream((d / name).string(), std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  }
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);  // PNG alpha is straight: keep it so
+  auto in = OIIO::ImageInput::open((d / "rgba.png").string(), &config);
+  ASSERT_TRUE(in);
+  ASSERT_EQ(in->spec().width, 70);
+  ASSERT_EQ(in->spec().nchannels, 4);
+  std::vector<std::uint8_t> got(px.size());
+  ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, got.data()));
+  EXPECT_EQ(got, px);
+  in = OIIO::ImageInput::open((d / "grey.png").string());
+  ASSERT_TRUE(in);
+  ASSERT_EQ(in->spec().format, OIIO::TypeDesc::UINT16);
+  std::vector<std::uint16_t> codes(heights.size());
+  ASSERT_TRUE(in->read_image(0, 0, 0, 1, OIIO::TypeDesc::UINT16, codes.data()));
+  for (std::size_t i = 0; i < codes.size(); ++i) {
+    ASSERT_EQ(static_cast<int>(codes[i]) - 32768, static_cast<int>(heights[i])) << i;
+  }
+  fs::remove_all(d);
 }
 
 TEST(TileCodec, RejectsWrongSizesAndCorruptBytes) {
