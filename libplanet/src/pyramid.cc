@@ -461,6 +461,9 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   ranges.reserve(progress.total);
   std::atomic<std::uint64_t> written{0}, skipped{0};
   const std::size_t interior_floats = static_cast<std::size_t>(n) * n * channels;
+  // float32 tiles store interiors losslessly: a resume reads them back
+  // instead of resampling them again.
+  const bool lossless = format.type == TileDataType::kFloat32;
 
   // Per-worker scratch, reused (first touches of fresh memory are slow).
   struct Scratch {
@@ -487,10 +490,35 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
       const std::vector<TileKey>& keys = tiles[level];
       auto current =
           std::make_unique<InteriorStore>(keys.size(), interior_floats, o.memory_budget, staging);
+      // Tiles a resume must write again although the staging area has them.
+      std::vector<char> rewrite(keys.size(), 0);
       // Pass 1: interiors.
       ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
         Scratch& s = scratch[w];
         const TileKey& key = keys[k];
+        if (level == max_level && lossless && writer->Has(key)) {
+          // A resume: a complete float32 tile holds its interior exactly.
+          const auto bytes = writer->ReadStaged(key);
+          try {
+            if (bytes) {
+              const TileImage img = DecodeTile(format, *bytes, "staged tile " + key.ToString());
+              for (int j = 0; j < n; ++j) {
+                std::memcpy(&s.interior[j * static_cast<std::size_t>(n)],
+                            &img.values[(j + b) * static_cast<std::size_t>(size) + b],
+                            sizeof(float) * n);
+              }
+              current->Write(k, s.interior.data());
+              if (o.progress) {
+                std::lock_guard lock(progress_mutex);
+                ++progress.resampled;
+                o.progress(progress);
+              }
+              return;
+            }
+          } catch (const InputError&) {
+          }
+          rewrite[k] = 1;  // unreadable: resample and write it again
+        }
         if (level == max_level) {
           const auto t0 = Clock::now();
           const double step = 1.0 / (static_cast<double>(n) * key.tiles_per_side());
@@ -595,7 +623,7 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
         }
         t_borders.Add(t0);
         t0 = Clock::now();
-        if (writer->Has(key)) {
+        if (!rewrite[k] && writer->Has(key)) {
           if (!o.imagery) level_ranges[k] = ElevationTileRange(format, s.tile);
           t_encode.Add(t0);
           ++skipped;

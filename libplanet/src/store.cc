@@ -276,6 +276,12 @@ class DirectoryWriter final : public TileWriter {
   bool Has(const TileKey& tile) const override {
     return fs::exists(staging_ / DirectoryTilePath(tile, format_));
   }
+  std::optional<std::vector<std::uint8_t>> ReadStaged(const TileKey& tile) const override {
+    std::ifstream in(staging_ / DirectoryTilePath(tile, format_), std::ios::binary);
+    if (!in) return std::nullopt;
+    return std::vector<std::uint8_t>((std::istreambuf_iterator<char>(in)),
+                                     std::istreambuf_iterator<char>());
+  }
   void Put(const TileKey& tile, const EncodedTile& encoded) override {
     const fs::path p = staging_ / DirectoryTilePath(tile, format_);
     fs::create_directories(p.parent_path());
@@ -316,6 +322,15 @@ class ArchiveWriter final : public TileWriter {
   bool Has(const TileKey& tile) const override {
     std::lock_guard lock(mutex_);
     return done_.count(tile.id()) != 0;
+  }
+  std::optional<std::vector<std::uint8_t>> ReadStaged(const TileKey& tile) const override {
+    std::lock_guard lock(mutex_);
+    if (done_.count(tile.id()) == 0) return std::nullopt;
+    Stmt st(*db_, "SELECT data FROM tiles WHERE id = ?");
+    sqlite3_bind_int64(st.s, 1, SqlId(tile.id()));
+    if (sqlite3_step(st.s) != SQLITE_ROW) return std::nullopt;
+    const auto* p = static_cast<const std::uint8_t*>(sqlite3_column_blob(st.s, 0));
+    return std::vector<std::uint8_t>(p, p + sqlite3_column_bytes(st.s, 0));
   }
   void Put(const TileKey& tile, const EncodedTile& encoded) override {
     std::lock_guard lock(mutex_);

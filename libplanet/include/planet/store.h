@@ -232,6 +232,9 @@ class TileWriter {
 
   /// Whether `tile` is already stored completely in the staging location.
   virtual bool Has(const TileKey& tile) const = 0;
+  /// The bytes of a tile for which Has is true; nullopt otherwise. Throws
+  /// std::runtime_error when the staging location cannot be read.
+  virtual std::optional<std::vector<std::uint8_t>> ReadStaged(const TileKey& tile) const = 0;
   /// Stores one tile. A tile becomes visible to Has (and to a later resume)
   /// only once it is wholly stored. Throws std::runtime_error.
   virtual void Put(const TileKey& tile, const EncodedTile& encoded) = 0;
