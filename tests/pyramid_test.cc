@@ -227,6 +227,26 @@ TEST_F(SmallBuild, MipsAreNodataAwareBoxFiltersAndBordersMatch) {
   EXPECT_TRUE(in.valid);
   EXPECT_FALSE(SamplePyramid(*store, 0.0, 0.0).valid);
   EXPECT_THROW(SamplePyramid(*store, 0, 0, 4), std::invalid_argument);
+  // A sampler with a small cache gives the same values as one-off reads,
+  // and places just either side of a tile edge (x = 4 of 8 at level 3, the
+  // meridian on face 0 of the gnomonic cube) agree closely.
+  PyramidSampler sampler(*store, 2);
+  int valid = 0;
+  for (int k = 0; k < 300; ++k) {
+    const double lat = -19.5 + (k * 37 % 390) * 0.1, lon = -19.5 + (k * 53 % 390) * 0.1;
+    const PyramidSample a = sampler.Sample(lat, lon), b = SamplePyramid(*store, lat, lon);
+    ASSERT_EQ(a.valid, b.valid);
+    ASSERT_EQ(a.location.tile, b.location.tile);
+    if (a.valid) {
+      EXPECT_EQ(a.values[0], b.values[0]);
+      ++valid;
+    }
+  }
+  EXPECT_GT(valid, 100);
+  const PyramidSample w = sampler.Sample(15, -1e-9), e = sampler.Sample(15, 1e-9);
+  EXPECT_NE(w.location.tile, e.location.tile);
+  ASSERT_TRUE(w.valid && e.valid);
+  EXPECT_NEAR(w.values[0], e.values[0], 1e-3);
 }
 
 TEST_F(SmallBuild, ThreadCountAndResumeDoNotChangeTheArchive) {

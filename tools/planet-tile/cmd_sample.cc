@@ -61,12 +61,12 @@ std::string Format(const TileStore& store, double lat, double lon, const Pyramid
   return out + "\n";
 }
 
-PyramidSample SampleOrUsage(const TileStore& store, const std::string& what, double lat,
+PyramidSample SampleOrUsage(PyramidSampler& sampler, const std::string& what, double lat,
                             double lon, std::optional<int> level) {
   if (lat < -90 || lat > 90) throw UsageError(what + "latitude " + FormatDouble17(lat) +
                                               " is outside [-90, 90] degrees");
   try {
-    return SamplePyramid(store, lat, lon, level);
+    return sampler.Sample(lat, lon, level);
   } catch (const std::invalid_argument& e) {
     throw UsageError(what + e.what());
   }
@@ -78,9 +78,10 @@ int RunSample(const SampleOptions& o) {
                      "standard input)");
   }
   const std::unique_ptr<TileStore> store = TileStore::Open(o.pyramid);
+  PyramidSampler sampler(*store, 256);  // up to 256 decoded tiles (68 MB at 258^2 float)
   if (o.lat) {
     const double lat = Number("--lat", *o.lat), lon = Number("--lon", *o.lon);
-    const PyramidSample s = SampleOrUsage(*store, "", lat, lon, o.level);
+    const PyramidSample s = SampleOrUsage(sampler, "", lat, lon, o.level);
     const std::string out = Format(*store, lat, lon, s, o.json);
     std::fwrite(out.data(), 1, out.size(), stdout);
     return 0;
@@ -97,7 +98,7 @@ int RunSample(const SampleOptions& o) {
     if (!(in >> b) || (in >> extra)) throw UsageError(where + "expected 'lat lon', got '" + line + "'");
     const double lat = Number(where + "latitude", a), lon = Number(where + "longitude", b);
     const std::string out =
-        Format(*store, lat, lon, SampleOrUsage(*store, where, lat, lon, o.level), o.json);
+        Format(*store, lat, lon, SampleOrUsage(sampler, where, lat, lon, o.level), o.json);
     std::fwrite(out.data(), 1, out.size(), stdout);
   }
   return 0;
