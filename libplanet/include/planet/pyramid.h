@@ -51,8 +51,8 @@ namespace planet {
 /// same depth from a cube edge. Past a cube corner UnfoldAdjusted's clamp
 /// decides. (i, j) may also be an interior pixel: then source is `tile`.
 struct BorderSource {
-  TileKey source;
-  int x = 0, y = 0;
+  TileKey source;   ///< the tile whose interior holds the sample
+  int x = 0, y = 0;  ///< interior pixel, [0, N)^2 (stored pixel x + B, y + B)
 };
 /// See BorderSource. Requires 0 <= i, j < N + 2B.
 BorderSource BorderSourcePixel(const TileKey& tile, const TileLayout& layout, int i, int j);
@@ -120,6 +120,8 @@ struct PyramidBuildOptions {
 
 /// Where the time of a build went, seconds summed over worker threads.
 struct BuildTimings {
+  /// Resampling the deepest level, box-filtering coarser ones, assembling
+  /// tiles with their borders, encoding, and storing (incl. the final pack).
   double resample = 0, mip = 0, borders = 0, encode = 0, write = 0;
   double wall = 0;  ///< elapsed seconds of the whole build
 };
@@ -187,7 +189,7 @@ PyramidSample SamplePyramid(const TileStore& store, double lat, double lon,
 
 /// One fault found by VerifyPyramid.
 struct VerifyFault {
-  std::string message;
+  std::string message;  ///< one line naming the tile or manifest field and the problem
 };
 
 /// Checks a pyramid: the manifest is consistent (levels, counts, value

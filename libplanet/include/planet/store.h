@@ -90,7 +90,7 @@ struct TileValueRange {
 
 /// One tile's encoded bytes and value range.
 struct EncodedTile {
-  std::vector<std::uint8_t> bytes;
+  std::vector<std::uint8_t> bytes;  ///< the tile as stored (docs/formats.md)
   TileValueRange range;  ///< elevation only; NaN for imagery
 };
 
@@ -128,20 +128,20 @@ TileImage DecodeTile(const TileFormat& format, std::span<const std::uint8_t> byt
 
 /// Tiles at one level, for the manifest.
 struct LevelInfo {
-  int level = 0;
-  std::uint64_t tiles = 0;
+  int level = 0;           ///< 0..TileKey::kMaxLevel
+  std::uint64_t tiles = 0;  ///< tiles stored at this level
 };
 
 /// Everything a reader needs to know about a pyramid (docs/formats.md,
 /// "Manifest"). Written as JSON by ToJson with a fixed key order and no
 /// timestamps, so that equal pyramids have equal manifests.
 struct PyramidManifest {
-  int format_version = kPyramidFormatVersion;
+  int format_version = kPyramidFormatVersion;  ///< docs/formats.md version
   std::string body = "wgs84";        ///< Body::ToString(), re-readable by Body::Parse
   std::string mapping = "qsc";       ///< MappingMethodInfo::name
   std::optional<double> mapping_param;  ///< the method's parameter c, if it has one
-  TileFormat format;
-  int min_level = 0, max_level = 0;
+  TileFormat format;                 ///< layout, data type and encoding of every tile
+  int min_level = 0, max_level = 0;  ///< levels present: min_level..max_level
   std::string kind = "elevation";    ///< "elevation" or "imagery"
   bool srgb = false;                 ///< imagery colour codes are sRGB-encoded
   /// Elevation: smallest and largest valid value over all tiles (NaN, NaN if
