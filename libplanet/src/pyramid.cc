@@ -143,6 +143,41 @@ std::ptrdiff_t IndexOf(const std::vector<TileKey>& tiles, const TileKey& key) {
   return it - tiles.begin();
 }
 
+// A tile's edge strips: every pixel a neighbour's border can copy lies
+// within `b` pixels of an edge of its interior (BorderSourcePixel lands at
+// the border pixel's depth from the shared edge, or on a face edge past a
+// cube corner). Layout: top b rows, bottom b rows (n pixels each), then
+// left b columns and right b columns (b pixels per row, n rows each).
+struct EdgeLayout {
+  int n, b, channels;
+  std::size_t floats() const { return static_cast<std::size_t>(4) * b * n * channels; }
+  void Pack(const float* interior, float* out) const {
+    const std::size_t row = static_cast<std::size_t>(n) * channels;
+    for (int y = 0; y < b; ++y) {
+      std::memcpy(out + y * row, interior + y * row, row * sizeof(float));
+      std::memcpy(out + (b + y) * row, interior + (n - b + y) * row, row * sizeof(float));
+    }
+    float* left = out + 2 * b * row;
+    float* right = left + static_cast<std::size_t>(n) * b * channels;
+    const std::size_t strip = static_cast<std::size_t>(b) * channels;
+    for (int y = 0; y < n; ++y) {
+      std::memcpy(left + y * strip, interior + y * row, strip * sizeof(float));
+      std::memcpy(right + y * strip, interior + y * row + (n - b) * channels, strip * sizeof(float));
+    }
+  }
+  // Interior pixel (x, y) in packed edges, or null if it is not on a strip.
+  const float* Pixel(const float* edges, int x, int y) const {
+    const std::size_t row = static_cast<std::size_t>(n) * channels;
+    if (y < b) return edges + y * row + x * channels;
+    if (y >= n - b) return edges + (b + y - (n - b)) * row + x * channels;
+    const float* left = edges + 2 * b * row;
+    if (x < b) return left + (static_cast<std::size_t>(y) * b + x) * channels;
+    const float* right = left + static_cast<std::size_t>(n) * b * channels;
+    if (x >= n - b) return right + (static_cast<std::size_t>(y) * b + x - (n - b)) * channels;
+    return nullptr;
+  }
+};
+
 std::string Crc32OfFile(const std::string& path, std::uint64_t* size) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot read '" + path + "'");
@@ -467,7 +502,7 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
 
   // Per-worker scratch, reused (first touches of fresh memory are slow).
   struct Scratch {
-    std::vector<float> interior, child, tile;
+    std::vector<float> interior, child, tile, edges, fallback;
     // Neighbour interiors of the tile in hand (at most 8), buffers reused.
     struct Neighbour {
       std::size_t slot = 0;
@@ -477,11 +512,13 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
     std::array<Neighbour, 9> neighbours;
     int neighbour_count = 0;
   };
+  const EdgeLayout edge_layout{n, b, channels};
   std::vector<Scratch> scratch(threads);
   for (Scratch& s : scratch) {
     s.interior.resize(interior_floats);
     s.child.resize(interior_floats);
     s.tile.resize(format.stored_size() * static_cast<std::size_t>(size) * channels);
+    s.edges.resize(edge_layout.floats());
   }
 
   try {
@@ -490,6 +527,14 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
       const std::vector<TileKey>& keys = tiles[level];
       auto current =
           std::make_unique<InteriorStore>(keys.size(), interior_floats, o.memory_budget, staging);
+      // Edge strips of the same interiors: what pass 2 reads of neighbours.
+      auto edges = std::make_unique<InteriorStore>(keys.size(), edge_layout.floats(),
+                                                   o.memory_budget, staging);
+      auto store_interior = [&](std::size_t k, Scratch& s) {
+        current->Write(k, s.interior.data());
+        edge_layout.Pack(s.interior.data(), s.edges.data());
+        edges->Write(k, s.edges.data());
+      };
       // Tiles a resume must write again although the staging area has them.
       std::vector<char> rewrite(keys.size(), 0);
       // Pass 1: interiors.
@@ -507,7 +552,7 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
                             &img.values[(j + b) * static_cast<std::size_t>(size) + b],
                             sizeof(float) * n);
               }
-              current->Write(k, s.interior.data());
+              store_interior(k, s);
               if (o.progress) {
                 std::lock_guard lock(progress_mutex);
                 ++progress.resampled;
@@ -576,7 +621,7 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
           }
           t_mip.Add(t0);
         }
-        current->Write(k, s.interior.data());
+        store_interior(k, s);
       });
       finer.reset();
       // Pass 2: borders, encoding, writing.
@@ -595,6 +640,7 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
         s.neighbour_count = 0;
         TileKey last_key = key;
         const float* last = nullptr;
+        std::size_t last_slot = 0;
         for (int j = 0; j < size; ++j) {
           const bool inner_row = j >= b && j < n + b;
           for (int i = 0; i < size; i = (inner_row && i == b - 1) ? n + b : i + 1) {
@@ -610,14 +656,19 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
                 if (found == s.neighbour_count) {
                   Scratch::Neighbour& nb = s.neighbours[s.neighbour_count++];
                   nb.slot = slot;
-                  nb.data = current->View(slot, nb.buffer);
+                  nb.data = edges->View(slot, nb.buffer);
                 }
                 last = s.neighbours[found].data;
+                last_slot = slot;
               }
             }
             if (!last) continue;  // no such tile: no data
-            std::memcpy(&s.tile[(j * static_cast<std::size_t>(size) + i) * channels],
-                        &last[(src.y * static_cast<std::size_t>(n) + src.x) * channels],
+            const float* from = edge_layout.Pixel(last, src.x, src.y);
+            if (!from) {  // not on an edge strip (BorderSourcePixel says it never is)
+              from = current->View(last_slot, s.fallback) +
+                     (src.y * static_cast<std::size_t>(n) + src.x) * channels;
+            }
+            std::memcpy(&s.tile[(j * static_cast<std::size_t>(size) + i) * channels], from,
                         sizeof(float) * channels);
           }
         }
