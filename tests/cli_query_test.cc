@@ -1,52 +1,18 @@
 // planet-tile query, run as a program: exit status, exact error text, JSON.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdio>
-#include <cstdlib>
-#include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <vector>
 
+#include "cli_test_util.h"
 #include "planet/tile.h"
 
 namespace planet {
 namespace {
 
-struct Result {
-  int status = -1;
-  std::string out, err;
-};
-
-// Runs planet-tile with `args` (each passed as one word) and captures its
-// standard output, standard error and exit status.
-Result RunPlanetTile(const std::vector<std::string>& args) {
-  std::string command = "'" PLANET_TILE_PATH "'";
-  for (const std::string& a : args) {
-    std::string quoted = "'";
-    for (char c : a) quoted += c == '\'' ? std::string("'\\''") : std::string(1, c);
-    command += " " + quoted + "'";
-  }
-  const std::string err_path =
-      ::testing::TempDir() + "cli_query_stderr_" + std::to_string(::getpid()) + ".txt";
-  command += " 2>'" + err_path + "'";
-  Result r;
-  FILE* pipe = ::popen(command.c_str(), "r");
-  if (!pipe) return r;
-  char buf[4096];
-  std::size_t n;
-  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  std::ifstream err(err_path);
-  std::stringstream ss;
-  ss << err.rdbuf();
-  r.err = ss.str();
-  std::remove(err_path.c_str());
-  return r;
-}
+using testing::RunPlanetTile;
+using Result = testing::CommandResult;
 
 void ExpectUsageError(const std::vector<std::string>& args, const std::string& message) {
   const Result r = RunPlanetTile(args);

@@ -1,5 +1,6 @@
 #include "planet/image_io.h"
 
+
 #include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
@@ -11,6 +12,8 @@
 #include <cstring>
 #include <stdexcept>
 
+#include "srgb.h"
+
 namespace planet {
 namespace {
 
@@ -20,7 +23,7 @@ const std::array<float, 255>& SrgbDecisionLevels() {
     std::array<float, 255> l{};
     for (int k = 0; k < 255; ++k) {
       const double c = (k + 0.5) / 255.0;
-      l[k] = static_cast<float>(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
+      l[k] = static_cast<float>(detail::SrgbToLinear(c));
     }
     return l;
   }();

@@ -26,6 +26,7 @@
 #include <unordered_map>
 
 #include "planet/image_io.h"
+#include "srgb.h"
 
 namespace planet {
 namespace {
@@ -203,12 +204,8 @@ std::string ReadText(const fs::path& p) {
   return s.str();
 }
 
-double SrgbToLinear(double c) {
-  return c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4);
-}
-double LinearToSrgb(double l) {
-  return l <= 0.0031308 ? l * 12.92 : 1.055 * std::pow(l, 1 / 2.4) - 0.055;
-}
+using detail::LinearToSrgb;
+using detail::SrgbToLinear;
 
 bool SameBits(float a, float b) { return (a != a && b != b) || a == b; }
 

@@ -17,6 +17,7 @@
 #include <unordered_map>
 
 #include "geotiff.h"
+#include "srgb.h"
 
 namespace planet {
 namespace {
@@ -28,10 +29,8 @@ std::string Quote(const std::string& path) { return "'" + path + "'"; }
 constexpr long long kMaxSide = 1LL << 22;
 constexpr long long kMaxPixels = 1LL << 41;
 
-// sRGB transfer function, decoded to linear light (IEC 61966-2-1).
-float SrgbToLinear(float c) {
-  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-}
+// sRGB transfer function, decoded to linear light.
+float SrgbToLinear(float c) { return static_cast<float>(detail::SrgbToLinear(c)); }
 
 }  // namespace
 
