@@ -61,6 +61,7 @@ Mapping::Constants MakeConstants(MappingMethod m, double c) {
     case MappingMethod::kSmoothstep: k.k1 = 3 - c * c; break;
     default: break;
   }
+  if (k.k1 != 0) k.inverse_k1 = 1 / k.k1;
   return k;
 }
 
@@ -68,7 +69,7 @@ template <typename T>
 void Batch(bool forward, MappingMethod m, const Mapping::Constants& kd,
            const T* u, const T* v, T* ou, T* ov, std::size_t n) {
   const detail::Consts<T> k = detail::CastConstants<T>(kd);
-  // The switch sits outside the loop: one dispatch per batch.
+  // The dispatch sits outside the loop: one per batch.
   auto run = [&](auto method_tag) {
     constexpr MappingMethod kM = decltype(method_tag)::value;
     for (std::size_t i = 0; i < n; ++i) {
@@ -78,22 +79,7 @@ void Batch(bool forward, MappingMethod m, const Mapping::Constants& kd,
       ov[i] = r.v;
     }
   };
-  switch (m) {
-#define PLANET_CASE(M) \
-  case MappingMethod::M: run(std::integral_constant<MappingMethod, MappingMethod::M>{}); break;
-    PLANET_CASE(kGnomonic)
-    PLANET_CASE(kQsc)
-    PLANET_CASE(kTangent)
-    PLANET_CASE(kNowell)
-    PLANET_CASE(kContCube)
-    PLANET_CASE(kUniCube)
-    PLANET_CASE(kEveritt)
-    PLANET_CASE(kAlgebraic)
-    PLANET_CASE(kLogistic)
-    PLANET_CASE(kSmoothstep)
-    PLANET_CASE(kTanh)
-#undef PLANET_CASE
-  }
+  detail::WithMethod(m, run);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <type_traits>
 
 #include "planet/mapping.h"
 
@@ -264,6 +265,27 @@ UV<T> QscInverse(T u, T v) {
 
 // ---------------------------------------------------------------------------
 // Dispatch.
+
+// f(std::integral_constant<MappingMethod, m>{}) for the run-time method m:
+// one switch, after which the method is a compile-time constant in f.
+template <typename F>
+decltype(auto) WithMethod(MappingMethod m, F&& f) {
+  using M = MappingMethod;
+  switch (m) {
+    case M::kGnomonic: return f(std::integral_constant<M, M::kGnomonic>{});
+    case M::kQsc: return f(std::integral_constant<M, M::kQsc>{});
+    case M::kTangent: return f(std::integral_constant<M, M::kTangent>{});
+    case M::kNowell: return f(std::integral_constant<M, M::kNowell>{});
+    case M::kContCube: return f(std::integral_constant<M, M::kContCube>{});
+    case M::kUniCube: return f(std::integral_constant<M, M::kUniCube>{});
+    case M::kEveritt: return f(std::integral_constant<M, M::kEveritt>{});
+    case M::kAlgebraic: return f(std::integral_constant<M, M::kAlgebraic>{});
+    case M::kLogistic: return f(std::integral_constant<M, M::kLogistic>{});
+    case M::kSmoothstep: return f(std::integral_constant<M, M::kSmoothstep>{});
+    case M::kTanh: break;
+  }
+  return f(std::integral_constant<M, M::kTanh>{});
+}
 
 template <typename T>
 UV<T> Forward(MappingMethod m, const Consts<T>& k, T u, T v) {

@@ -9,13 +9,15 @@
 
 #include "angles.h"
 #include "dual.h"
+#include "fast_sigmoid.h"
 #include "mapping_impl.h"
+#include "simd2.h"
 
 namespace planet {
 namespace {
 
 // ---------------------------------------------------------------------------
-// Hilbert curve decoding table, as S2 builds it: 4 levels (8 bits of curve
+// Hilbert curve tables, as S2 builds them: 4 levels (8 bits of curve
 // position -> 4 bits of x and of y) per lookup. An orientation is a combination of
 // kSwap (exchange x and y) and kInvert (reflect both).
 
@@ -30,6 +32,8 @@ constexpr int kPosToOrientation[4] = {kSwap, 0, 0, kInvert | kSwap};
 struct HilbertTables {
   // (pos8 << 2 | orientation) -> (x4 << 6 | y4 << 2 | orientation after)
   std::uint16_t pos_to_xy[1 << (2 * kLookupBits + 2)];
+  // The inverse: (x4 << 6 | y4 << 2 | orientation) -> (pos8 << 2 | orientation after)
+  std::uint16_t xy_to_pos[1 << (2 * kLookupBits + 2)];
 };
 
 constexpr HilbertTables MakeHilbertTables() {
@@ -46,6 +50,7 @@ constexpr HilbertTables MakeHilbertTables() {
       }
       const int xy = (x << kLookupBits) | y;
       t.pos_to_xy[(pos << 2) | start] = static_cast<std::uint16_t>((xy << 2) | orientation);
+      t.xy_to_pos[(xy << 2) | start] = static_cast<std::uint16_t>((pos << 2) | orientation);
     }
   }
   return t;
@@ -54,44 +59,6 @@ constexpr HilbertTables MakeHilbertTables() {
 constexpr HilbertTables kHilbert = MakeHilbertTables();
 
 constexpr int kMaxLevel = TileKey::kMaxLevel;
-
-// Spreads the low 32 bits of v to the even bits of the result.
-inline std::uint64_t SpreadBits(std::uint64_t v) {
-  v &= 0xFFFFFFFFull;
-  v = (v | (v << 16)) & 0x0000FFFF0000FFFFull;
-  v = (v | (v << 8)) & 0x00FF00FF00FF00FFull;
-  v = (v | (v << 4)) & 0x0F0F0F0F0F0F0F0Full;
-  v = (v | (v << 2)) & 0x3333333333333333ull;
-  v = (v | (v << 1)) & 0x5555555555555555ull;
-  return v;
-}
-
-// The position (64 bits) of cell (x, y), x, y < 2^32, along the same Hilbert
-// curve as the tables above (orientation 0 at the top), without the tables'
-// chain of dependent lookups: the curve's state machine is composed over all
-// levels at once by a parallel prefix scan (5 rounds of bit operations on
-// the per-level transforms A, B, C, D), the method of "2D Hilbert curves in
-// O(1)" (rawrunprotected, 2016), here for 32-bit coordinates. FromId (table
-// based) inverts it exactly; the tests check both against each other.
-inline std::uint64_t HilbertPosition32(std::uint64_t x, std::uint64_t y) {
-  constexpr std::uint64_t kAll = 0xFFFFFFFFull;
-  std::uint64_t a = x ^ y, b = kAll ^ a, c = kAll ^ (x | y), d = x & (y ^ kAll);
-  std::uint64_t ta = a | (b >> 1);
-  std::uint64_t tb = (a >> 1) ^ a;
-  std::uint64_t tc = ((c >> 1) ^ (b & (d >> 1))) ^ c;
-  std::uint64_t td = ((a & (c >> 1)) ^ (d >> 1)) ^ d;
-  for (int step = 2; step <= 16; step *= 2) {
-    a = ta, b = tb, c = tc, d = td;
-    ta = (a & (a >> step)) ^ (b & (b >> step));
-    tb = (a & (b >> step)) ^ (b & ((a ^ b) >> step));
-    tc ^= (a & (c >> step)) ^ (b & (d >> step));
-    td ^= (b & (c >> step)) ^ ((a ^ b) & (d >> step));
-  }
-  const std::uint64_t p = tc ^ (tc >> 1), q = td ^ (td >> 1);
-  const std::uint64_t low = (x ^ y) & kAll;
-  const std::uint64_t high = (q | (kAll ^ (low | p))) & kAll;
-  return (SpreadBits(high) << 1) | SpreadBits(low);
-}
 
 inline std::uint64_t LowestBitForLevel(int level) {
   return std::uint64_t{1} << (2 * (kMaxLevel - level));
@@ -112,24 +79,28 @@ std::string ValidationError(Face face, int level, std::uint64_t x, std::uint64_t
   return {};
 }
 
-void CheckLevel(int level) {
-  if (level < 0 || level > kMaxLevel) {
-    throw std::invalid_argument("level " + std::to_string(level) + " is out of range 0.." +
-                                std::to_string(kMaxLevel));
-  }
+[[noreturn]] void ThrowBadLevel(int level) {
+  throw std::invalid_argument("level " + std::to_string(level) + " is out of range 0.." +
+                              std::to_string(kMaxLevel));
 }
 
-void CheckLatLon(double lat, double lon) {
-  if (!std::isfinite(lat) || lat < -90.0 || lat > 90.0) {
-    char buf[64];
+inline void CheckLevel(int level) {
+  if (level < 0 || level > kMaxLevel) [[unlikely]] ThrowBadLevel(level);
+}
+
+[[noreturn]] void ThrowBadLatLon(double lat, double lon) {
+  char buf[64];
+  if (!(lat >= -90.0 && lat <= 90.0)) {
     std::snprintf(buf, sizeof buf, "%.17g", lat);
     throw std::invalid_argument(std::string("latitude ") + buf + " is outside [-90, 90] degrees");
   }
-  if (!std::isfinite(lon)) {
-    char buf[64];
-    std::snprintf(buf, sizeof buf, "%.17g", lon);
-    throw std::invalid_argument(std::string("longitude ") + buf + " is not finite");
-  }
+  std::snprintf(buf, sizeof buf, "%.17g", lon);
+  throw std::invalid_argument(std::string("longitude ") + buf + " is not finite");
+}
+
+// lat in [-90, 90] (not NaN), lon finite; the message names the first bad one.
+inline void CheckLatLon(double lat, double lon) {
+  if (!(lat >= -90.0 && lat <= 90.0) || !std::isfinite(lon)) [[unlikely]] ThrowBadLatLon(lat, lon);
 }
 
 // Integer vectors on the surface of the cube [-n, n]^3.
@@ -190,15 +161,28 @@ TileKey TileKey::FromId(std::uint64_t id) {
 }
 
 std::uint64_t TileKey::id() const {
-  if (level() == 0)
-    return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) | LowestBitForLevel(0);
-  // Hilbert position of (x, y) on the 2^32 grid, keeping its top 2L bits.
-  const int shift = 32 - level();
-  const std::uint64_t pos =
-      HilbertPosition32(std::uint64_t{x_} << shift, std::uint64_t{y_} << shift) >>
-      (64 - 2 * level());
+  // The Hilbert position of (x, y), 4 levels per lookup as S2CellId does:
+  // pad the coordinates to a multiple of 4 levels, then drop the padding's
+  // position bits (a position's prefix does not depend on deeper levels).
+  // Only ceil(level / 4) lookups, and a key is one register word (no
+  // store-forwarding stall on the byte fields).
+  const int level = this->level();
+  const int chunks = (level + kLookupBits - 1) / kLookupBits;
+  const int pad = chunks * kLookupBits - level;
+  const std::uint32_t xs = x() << pad, ys = y() << pad;
+  constexpr std::uint32_t kMask = (1u << kLookupBits) - 1;
+  std::uint64_t pos = 0;
+  std::uint32_t bits = 0;  // the orientation; every face starts in orientation 0
+  for (int k = chunks - 1; k >= 0; --k) {
+    bits |= ((xs >> (k * kLookupBits)) & kMask) << (kLookupBits + 2);
+    bits |= ((ys >> (k * kLookupBits)) & kMask) << 2;
+    bits = kHilbert.xy_to_pos[bits];
+    pos = (pos << (2 * kLookupBits)) | (bits >> 2);
+    bits &= kSwap | kInvert;
+  }
+  pos >>= 2 * pad;
   return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) |
-         (pos << (2 * (kMaxLevel - level()) + 1)) | LowestBitForLevel(level());
+         (pos << (2 * (kMaxLevel - level) + 1)) | LowestBitForLevel(level);
 }
 
 std::uint64_t TileKey::id_range_min() const { return id() - (LowestBitForLevel(level()) - 1); }
@@ -232,13 +216,13 @@ TileKey TileKey::Parse(std::string_view text) {
 }
 
 std::string TileKey::ToString() const {
-  return std::to_string(face()) + "/" + std::to_string(level()) + "/" + std::to_string(x_) + "/" +
-         std::to_string(y_);
+  return std::to_string(face()) + "/" + std::to_string(level()) + "/" + std::to_string(x()) + "/" +
+         std::to_string(y());
 }
 
 TileKey TileKey::parent() const {
   if (level() == 0) throw std::logic_error("TileKey " + ToString() + " at level 0 has no parent");
-  return TileKey(Unchecked{}, face(), level() - 1, x_ >> 1, y_ >> 1);
+  return TileKey(Unchecked{}, face(), level() - 1, x() >> 1, y() >> 1);
 }
 
 TileKey TileKey::parent(int ancestor_level) const {
@@ -248,7 +232,7 @@ TileKey TileKey::parent(int ancestor_level) const {
                                 std::to_string(level()));
   }
   const int shift = level() - ancestor_level;
-  return TileKey(Unchecked{}, face(), ancestor_level, x_ >> shift, y_ >> shift);
+  return TileKey(Unchecked{}, face(), ancestor_level, x() >> shift, y() >> shift);
 }
 
 TileKey TileKey::child(int k) const {
@@ -271,7 +255,7 @@ std::array<TileKey, 4> TileKey::children() const {
 bool TileKey::Contains(const TileKey& other) const {
   if (other.face() != face() || other.level() < level()) return false;
   const int shift = other.level() - level();
-  return (other.x_ >> shift) == x_ && (other.y_ >> shift) == y_;
+  return (other.x() >> shift) == x() && (other.y() >> shift) == y();
 }
 
 // Work on the cube [-n, n]^3 with n = 2^L: a tile centre is the point
@@ -280,13 +264,13 @@ bool TileKey::Contains(const TileKey& other) const {
 // face edge is folded over the cube edge onto the adjacent face.
 std::optional<TileKey> TileKey::Step(int dx, int dy) const {
   const std::int64_t n = std::int64_t{1} << level();
-  const std::int64_t u = 2 * static_cast<std::int64_t>(x_) + 1 - n + 2 * dx;
-  const std::int64_t v = n - 2 * static_cast<std::int64_t>(y_) - 1 - 2 * dy;
+  const std::int64_t u = 2 * static_cast<std::int64_t>(x()) + 1 - n + 2 * dx;
+  const std::int64_t v = n - 2 * static_cast<std::int64_t>(y()) - 1 - 2 * dy;
   const bool out_u = u > n || u < -n;
   const bool out_v = v > n || v < -n;
   if (!out_u && !out_v) {
-    return TileKey(Unchecked{}, face(), level(), static_cast<std::uint32_t>(x_ + dx),
-                   static_cast<std::uint32_t>(y_ + dy));
+    return TileKey(Unchecked{}, face(), level(), static_cast<std::uint32_t>(x() + dx),
+                   static_cast<std::uint32_t>(y() + dy));
   }
   if (out_u && out_v) return std::nullopt;  // past a cube corner
   const IFrame f = GetIFrame(face());
@@ -355,19 +339,6 @@ std::vector<TileKey> TileKey::AllNeighbors() const {
 // ---------------------------------------------------------------------------
 // The chain.
 
-FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat, double lon) {
-  CheckLatLon(lat, lon);
-  const Vec3 d = body.GeodeticToDirection(lat, lon);
-  const FaceUV<double> s = DirectionToFaceUV(d);
-  const UV<double> a = mapping.Forward(s.u, s.v);
-  return {s.face, std::clamp(a.u, -1.0, 1.0), std::clamp(a.v, -1.0, 1.0)};
-}
-
-LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping, const FaceUV<double>& adjusted) {
-  const UV<double> s = mapping.Inverse(adjusted.u, adjusted.v);
-  return body.DirectionToGeodetic(FaceUVToDirectionUnnormalized(adjusted.face, s.u, s.v));
-}
-
 namespace detail {
 struct TileKeyFactory {
   static TileKey Make(Face face, int level, std::uint32_t x, std::uint32_t y) {
@@ -378,52 +349,143 @@ struct TileKeyFactory {
 
 namespace {
 
+// Steps 1 -> 4: the face and standard (u, v) of geodetic (lat, lon) degrees,
+// through the unnormalised geocentric direction (cos lat cos lon,
+// cos lat sin lon, (b/a)^2 sin lat): u and v are ratios of its components,
+// so it needs no normalisation and no GeographicLib call.
+inline FaceUV<double> GeodeticToFaceUV(const Body& body, double lat, double lon) {
+  const detail::SinCos2 t = detail::SinCosDegrees(detail::Double2{lat, WrapLongitude(lon)});
+  const double cos_lat = t.cos[0], sin_lat = t.sin[0], cos_lon = t.cos[1], sin_lon = t.sin[1];
+  return DirectionToFaceUV(
+      Vec3{cos_lat * cos_lon, cos_lat * sin_lon, body.axis_ratio_squared() * sin_lat});
+}
+
+// Step 4 -> 5 for method M: Mapping::Forward with the method known.
+template <MappingMethod M>
+inline UV<double> ForwardExact(const Mapping::Constants& k, double u, double v) {
+  return detail::Forward<double>(M, detail::CastConstants<double>(k), u, v);
+}
+
+// ForwardExact<M> for one coordinate w of a separable method M: the same
+// function of mapping_impl.h that Forward applies to u and to v.
+template <MappingMethod M>
+inline double ForwardExact1(const detail::Consts<double>& k, double w) {
+  if constexpr (M == MappingMethod::kTangent) return detail::TangentForward(w, k);
+  if constexpr (M == MappingMethod::kLogistic) return detail::LogisticForward(w, k);
+  if constexpr (M == MappingMethod::kTanh) return detail::TanhForward(w, k);
+}
+
+// The methods whose forward mapping LocateTile evaluates with fast_sigmoid.h.
+template <MappingMethod M>
+constexpr bool kHasFastForward =
+    M == MappingMethod::kTangent || M == MappingMethod::kLogistic || M == MappingMethod::kTanh;
+
+// Step 4 -> 5 within detail::kFastForwardTolerance of ForwardExact<M>, for
+// (u, v) in lanes 0, 1: the same formulas (and the same products c w), with
+// FastAtan / FastTanh for libm's atan and mapping_impl.h's Tanh, and a
+// product for the division by k1.
+template <MappingMethod M>
+inline detail::Double2 ForwardFast(const Mapping::Constants& k, detail::Double2 uv) {
+  if constexpr (M == MappingMethod::kTangent) {
+    return detail::FastAtan(k.c * uv) * k.inverse_k1;
+  } else {
+    static_assert(M == MappingMethod::kLogistic || M == MappingMethod::kTanh);
+    const double c = M == MappingMethod::kLogistic ? 0.5 * k.c : k.c;  // logistic = tanh(c/2)
+    return detail::FastTanh(c * uv, detail::GetTanhTable()) * k.inverse_k1;
+  }
+}
+
+// Step 5 -> 7 for one coordinate: floor(s 2^L) of s = UToS(u') or
+// VToT(v'), with s = 1 (and any rounding past the face) clamped to the last
+// tile. The product is >= 0 after the clamp, so truncation is the floor.
+// Every step is monotonic in s (LocateTileWith's bracket relies on it).
+inline std::uint32_t TileIndex(double s, double n, std::uint32_t last) {
+  return std::min(static_cast<std::uint32_t>(std::max(s * n, 0.0)), last);
+}
+
 // Steps 5 -> 7 for a checked level.
 inline TileKey FaceUVToTileUnchecked(Face face, double u, double v, int level) {
   const std::uint32_t last = (std::uint32_t{1} << level) - 1;
   const double n = static_cast<double>(last) + 1.0;
-  // floor(s 2^L), with s = 1 (and any rounding past the face) clamped; the
-  // product is >= 0 after the clamp, so truncation is the floor.
-  const auto x = static_cast<std::uint32_t>(std::max(UToS(u) * n, 0.0));
-  const auto y = static_cast<std::uint32_t>(std::max(VToT(v) * n, 0.0));
-  return detail::TileKeyFactory::Make(face, level, std::min(x, last), std::min(y, last));
+  return detail::TileKeyFactory::Make(face, level, TileIndex(UToS(u), n, last),
+                                      TileIndex(VToT(v), n, last));
+}
+
+// TileIndex of u' and v' (lanes 0, 1), bit for bit (the same steps lane by
+// lane; 1 - v' as 1 + (-v'), which is exact), without branches.
+inline detail::Int2 TileIndex2(detail::Double2 uv, double n, double last) {
+  using detail::Double2;
+  const Double2 st = 0.5 * (uv * Double2{1.0, -1.0} + 1.0);  // (UToS(u'), VToT(v'))
+  const Double2 p = st * n;
+  const Double2 clamped = p < 0.0 ? detail::Splat(0.0) : p;  // std::max(p, 0.0)
+  // min(trunc(p), last) = trunc(min(p, last)) for p >= 0 and an integer last.
+  return detail::TruncateToInt(clamped > last ? detail::Splat(last) : clamped);
+}
+
+// Steps 1 -> 7 for method M, for checked arguments. Where M has a fast
+// forward mapping, a coordinate's tile index is that of the fast value when
+// the indices of fast -+ tol agree (fast_sigmoid.h: then the exact value's
+// index is the same); otherwise, and for the other methods, the exact
+// mapping decides (those methods are separable: one coordinate at a time).
+template <MappingMethod M>
+TileKey LocateTileWith(const Body& body, const Mapping::Constants& k, double lat, double lon,
+                       int level) {
+  const FaceUV<double> s = GeodeticToFaceUV(body, lat, lon);
+  if constexpr (kHasFastForward<M>) {
+    constexpr double kTol = detail::kFastForwardTolerance;
+    const std::uint32_t last = (std::uint32_t{1} << level) - 1;
+    const double n = static_cast<double>(last) + 1.0;
+    const detail::Double2 f = ForwardFast<M>(k, detail::Double2{s.u, s.v});
+    const detail::Int2 low = TileIndex2(f - kTol, n, last);
+    const detail::Int2 high = TileIndex2(f + kTol, n, last);
+    std::uint32_t x = static_cast<std::uint32_t>(low[0]);
+    std::uint32_t y = static_cast<std::uint32_t>(low[1]);
+    if (low[0] != high[0] || low[1] != high[1]) [[unlikely]] {
+      const detail::Consts<double> exact = detail::CastConstants<double>(k);
+      if (low[0] != high[0]) x = TileIndex(UToS(ForwardExact1<M>(exact, s.u)), n, last);
+      if (low[1] != high[1]) y = TileIndex(VToT(ForwardExact1<M>(exact, s.v)), n, last);
+    }
+    return detail::TileKeyFactory::Make(s.face, level, x, y);
+  } else {
+    const UV<double> a = ForwardExact<M>(k, s.u, s.v);
+    return FaceUVToTileUnchecked(s.face, a.u, a.v, level);
+  }
 }
 
 }  // namespace
+
+FaceUV<double> LatLonToFaceUV(const Body& body, const Mapping& mapping, double lat, double lon) {
+  CheckLatLon(lat, lon);
+  const FaceUV<double> s = GeodeticToFaceUV(body, lat, lon);
+  const UV<double> a = mapping.Forward(s.u, s.v);
+  return {s.face, std::clamp(a.u, -1.0, 1.0), std::clamp(a.v, -1.0, 1.0)};
+}
+
+LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping, const FaceUV<double>& adjusted) {
+  const UV<double> s = mapping.Inverse(adjusted.u, adjusted.v);
+  return body.DirectionToGeodetic(FaceUVToDirectionUnnormalized(adjusted.face, s.u, s.v));
+}
 
 TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level) {
   CheckLevel(level);
   return FaceUVToTileUnchecked(adjusted.face, adjusted.u, adjusted.v, level);
 }
 
-namespace {
-
-// The hot path of LocateTile: the (unnormalised) geocentric direction
-// (cos lat cos lon, cos lat sin lon, (b/a)^2 sin lat), its face and standard
-// (u, v), and the mapping inlined, with no call into GeographicLib.
-inline FaceUV<double> LocateAdjusted(const Body& body, const Mapping& mapping, double lat,
-                                     double lon) {
-  const detail::SinCos p = detail::SinCosDegrees(lat);
-  const detail::SinCos l = detail::SinCosDegrees(WrapLongitude(lon));
-  const Vec3 d{p.cos * l.cos, p.cos * l.sin, body.axis_ratio_squared() * p.sin};
-  const FaceUV<double> s = DirectionToFaceUV(d);
-  const UV<double> a = detail::Forward<double>(
-      mapping.method(), detail::CastConstants<double>(mapping.constants()), s.u, s.v);
-  return {s.face, a.u, a.v};
-}
-
-}  // namespace
-
 TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon, int level) {
   CheckLatLon(lat, lon);
   CheckLevel(level);
-  const FaceUV<double> a = LocateAdjusted(body, mapping, lat, lon);
-  return FaceUVToTileUnchecked(a.face, a.u, a.v, level);
+  // One function per method, each with its mapping inlined.
+  using Locate = TileKey (*)(const Body&, const Mapping::Constants&, double, double, int);
+  const Locate locate = detail::WithMethod(mapping.method(), [](auto method) -> Locate {
+    return &LocateTileWith<decltype(method)::value>;
+  });
+  return locate(body, mapping.constants(), lat, lon, level);
 }
 
 PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, double lon,
                           int level, const TileLayout& layout) {
   CheckLatLon(lat, lon);
+  CheckLevel(level);
   if (layout.tile_size < 1) {
     throw std::invalid_argument("tile size " + std::to_string(layout.tile_size) +
                                 " must be at least 1");
@@ -432,13 +494,30 @@ PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, 
     throw std::invalid_argument("border " + std::to_string(layout.border) +
                                 " must not be negative");
   }
-  const FaceUV<double> a = LocateAdjusted(body, mapping, lat, lon);
-  const TileKey tile = FaceUVToTile(a, level);
+  const FaceUV<double> a = detail::WithMethod(mapping.method(), [&](auto method) {
+    const FaceUV<double> s = GeodeticToFaceUV(body, lat, lon);
+    const UV<double> f = ForwardExact<decltype(method)::value>(mapping.constants(), s.u, s.v);
+    return FaceUV<double>{s.face, f.u, f.v};
+  });
+  const TileKey tile = FaceUVToTileUnchecked(a.face, a.u, a.v, level);
   const double n = static_cast<double>(tile.tiles_per_side());
   const double size = layout.tile_size;
   return {tile, (UToS(a.u) * n - tile.x()) * size + layout.border,
           (VToT(a.v) * n - tile.y()) * size + layout.border};
 }
+
+namespace detail {
+
+const TanhTable& GetTanhTable() {
+  static const TanhTable table = [] {
+    TanhTable t{};
+    for (int j = 0; j < kTanhTableSize; ++j) t.value[j] = std::tanh(0.125 * j);
+    return t;
+  }();
+  return table;
+}
+
+}  // namespace detail
 
 // ---------------------------------------------------------------------------
 // Geometry.

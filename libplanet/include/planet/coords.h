@@ -171,7 +171,10 @@ inline FaceUV<double> DirectionToFaceUV(Face face, const Vec3& d) {
 inline FaceUV<double> DirectionToFaceUV(const Vec3& d) {
   const double c[3] = {d.x, d.y, d.z};
   const double ax = std::fabs(d.x), ay = std::fabs(d.y), az = std::fabs(d.z);
-  const int axis = ((ax >= ay) & (ax >= az)) ? 0 : (ay >= az ? 1 : 2);
+  // Axis 0 unless y or z is larger, then 1 unless z is larger than y: in
+  // integer arithmetic on the comparisons (compilers turn ?: into branches).
+  const int not_x = (ax < ay) | (ax < az);
+  const int axis = not_x + (not_x & (ay < az));
   const Face face = 2 * axis + (c[axis] < 0);
   // Per face: the component and sign that give u and v (see the switch above).
   static constexpr int kU[kFaceCount] = {1, 1, 0, 0, 1, 1};

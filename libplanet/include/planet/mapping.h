@@ -118,6 +118,7 @@ class Mapping {
   struct Constants {
     double c = 0;   ///< the parameter
     double k1 = 0;  ///< method-specific, see mapping.cc
+    double inverse_k1 = 0;  ///< 1 / k1 (0 where k1 is 0), for LocateTile's fast paths
   };
   const Constants& constants() const { return constants_; }
 

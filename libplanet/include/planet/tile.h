@@ -36,6 +36,7 @@
 #pragma once
 
 #include <array>
+#include <bit>
 #include <compare>
 #include <cstdint>
 #include <optional>
@@ -100,9 +101,9 @@ class TileKey {
   /// Level, 0..kMaxLevel: the face is split into 2^level x 2^level tiles.
   int level() const { return static_cast<int>(face_level_ >> 8); }
   /// Column, 0 = left; in [0, 2^level).
-  std::uint32_t x() const { return x_; }
+  std::uint32_t x() const { return xy_[0]; }
   /// Row, 0 = top; in [0, 2^level).
-  std::uint32_t y() const { return y_; }
+  std::uint32_t y() const { return xy_[1]; }
   /// Tiles per face side at this level, 2^level.
   std::uint32_t tiles_per_side() const { return std::uint32_t{1} << level(); }
 
@@ -146,14 +147,18 @@ class TileKey {
 
  private:
   struct Unchecked {};
+  // x and y go in as one 64-bit word: built from two fields, GCC assembles
+  // a returned key through memory (two 32-bit stores, one 64-bit load: a
+  // store-forwarding stall on every return).
   constexpr TileKey(Unchecked, Face face, int level, std::uint32_t x, std::uint32_t y)
-      : x_(x),
-        y_(y),
+      : xy_(std::bit_cast<std::array<std::uint32_t, 2>>(
+            std::endian::native == std::endian::little ? x | std::uint64_t{y} << 32
+                                                       : y | std::uint64_t{x} << 32)),
         face_level_(static_cast<std::uint32_t>(face) | static_cast<std::uint32_t>(level) << 8) {}
   friend struct detail::TileKeyFactory;
   std::optional<TileKey> Step(int dx, int dy) const;
 
-  std::uint32_t x_ = 0, y_ = 0;
+  std::array<std::uint32_t, 2> xy_ = {0, 0};  // x, y
   // face | level << 8: one word, so that a key is built and returned in
   // registers (byte fields cost a store-forwarding stall on every return).
   std::uint32_t face_level_ = 0;
