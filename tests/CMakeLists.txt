@@ -47,6 +47,7 @@ set_tests_properties(package.run PROPERTIES FIXTURES_REQUIRED planet_consumer_bu
 planet_test(body_test body_test.cc)
 target_link_libraries(body_test PRIVATE PkgConfig::GeographicLib)
 planet_test(tile_test tile_test.cc)
+planet_test(fast_sigmoid_test fast_sigmoid_test.cc)
 planet_test(tile_cover_test tile_cover_test.cc)
 planet_cli_test(cli_query_test cli_query_test.cc)
 planet_test(store_test store_test.cc)

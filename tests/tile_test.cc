@@ -228,6 +228,68 @@ TEST(Chain, PointsMapToTheTileThatContainsThem) {
   }
 }
 
+// LocateTile evaluates tangent, logistic and tanh with fast approximations
+// and falls back to the exact mapping near tile edges (fast_sigmoid.h); it
+// must give exactly the tile of the exact chain, FaceUVToTile of
+// LatLonToFaceUV, for every method. Places at tile edges (within 0 to 1e-9
+// of one in u' or v', both sides, on either side of the fast path's
+// tolerance 2^-40 = 9.1e-13), at face edges and corners, on the benchmark's
+// 2^-24 lattice of longitudes (where tangent(1)'s u' = lon / 45 falls exactly
+// on tile edges), and at random.
+TEST(Chain, LocateTileIsTheExactChainsTileAtTileEdges) {
+  std::vector<Mapping> mappings = EveryMapping();
+  for (double c : {1.1823, 0.01, 50.0}) mappings.emplace_back(MappingMethod::kTangent, c);
+  for (double c : {0.01, 5.0, 40.0}) mappings.emplace_back(MappingMethod::kLogistic, c);
+  for (double c : {0.01, 3.0, 20.0}) mappings.emplace_back(MappingMethod::kTanh, c);
+  const double offsets[] = {0,      1e-16,  -1e-16,   3e-16,   -3e-16,  1e-15, -1e-15,
+                            1e-14,  -1e-14, 4.5e-13,  -4.5e-13, 9e-13,  -9e-13, 1.9e-12,
+                            -1.9e-12, 1e-11, -1e-11,  1e-9,    -1e-9};
+  std::mt19937_64 rng(31);
+  std::uniform_real_distribution<double> unit(-1, 1);
+  int checked = 0;
+  for (const Body& body : {Body(), Body::Sphere()}) {
+    for (const Mapping& m : mappings) {
+      int mismatches = 0;
+      auto check = [&](double lat, double lon, int level) {
+        const TileKey exact = FaceUVToTile(LatLonToFaceUV(body, m, lat, lon), level);
+        const TileKey fast = LocateTile(body, m, lat, lon, level);
+        ++checked;
+        if (fast != exact && ++mismatches <= 3) {
+          ADD_FAILURE() << m.ToString() << " on " << body.ToString() << " at " << lat << ", "
+                        << lon << " level " << level << ": " << fast.ToString() << " vs exact "
+                        << exact.ToString();
+        }
+      };
+      for (int level : {0, 1, 3, 7, 12, 17, 24, 30}) {
+        const std::uint64_t n = std::uint64_t{1} << level;
+        for (int i = 0; i < 60; ++i) {
+          const Face face = static_cast<Face>(rng() % kFaceCount);
+          // A tile edge in u' (or v', or both: a tile corner), face edges included.
+          const double edge = SToU(static_cast<double>(rng() % (n + 1)) / static_cast<double>(n));
+          const double edge2 = SToU(static_cast<double>(rng() % (n + 1)) / static_cast<double>(n));
+          for (double d : offsets) {
+            const double along = unit(rng);
+            const double e = std::clamp(edge + d, -1.0, 1.0);
+            FaceUV<double> p = {face, e, along};
+            if (i % 3 == 1) p = {face, along, e};
+            if (i % 3 == 2) p = {face, e, std::clamp(edge2 - d, -1.0, 1.0)};
+            const LatLon g = FaceUVToLatLon(body, m, p);
+            check(g.lat, g.lon, level);
+          }
+        }
+        for (int i = 0; i < 100; ++i) {
+          const double lon = 360.0 * static_cast<double>(rng() >> 40) / (1 << 24) - 180;
+          const double lat = std::asin(unit(rng)) * 180 / kPi;
+          check(lat, lon, level);
+          check(std::asin(unit(rng)) * 180 / kPi, 180 * unit(rng), level);
+        }
+      }
+      EXPECT_EQ(mismatches, 0) << m.ToString() << " on " << body.ToString();
+    }
+  }
+  EXPECT_GT(checked, 300000);
+}
+
 TEST(Chain, PixelPositionFollowsStepEight) {
   const Body body;
   const Mapping m(MappingMethod::kQsc);
@@ -273,6 +335,33 @@ TEST(TileKey, ValidatesAndParses) {
   EXPECT_EQ(ErrorOf([] { TileKey(0, 1, 0, 2); }), "TileKey: y 2 is out of range 0..1 at level 1");
   EXPECT_EQ(ErrorOf([] { TileKey(-1, 1, 0, 0); }), "TileKey: face -1 is out of range 0..5");
   EXPECT_EQ(TileKey::Parse("5/30/1073741823/0"), TileKey(5, 30, (1u << 30) - 1, 0));
+}
+
+// Ids are stored (archives key tiles by id): these must never change. The
+// first is the README's example; the others were computed by the earlier
+// bit-parallel encoder.
+TEST(TileKey, IdsAreStable) {
+  struct Known {
+    Face face;
+    int level;
+    std::uint32_t x, y;
+    std::uint64_t id;
+  };
+  const Known known[] = {
+      {4, 12, 2319u, 3982u, 0x92c8153000000000ull},
+      {0, 24, 12345678u, 7654321u, 0x1a1c0dcc9beaf000ull},
+      {5, 30, 1073741823u, 0u, 0xbfffffffffffffffull},
+      {3, 17, 99999u, 131071u, 0x74ab4cb554000000ull},
+      {1, 1, 1u, 0u, 0x3c00000000000000ull},
+      {2, 29, 268435455u, 1u, 0x42aaaaaaaaaaaab4ull},
+      {1, 5, 17u, 30u, 0x32bc000000000000ull},
+      {2, 23, 4194303u, 8388607u, 0x4d55555555554000ull},
+  };
+  for (const Known& k : known) {
+    const TileKey t(k.face, k.level, k.x, k.y);
+    EXPECT_EQ(t.id(), k.id) << t.ToString();
+    EXPECT_EQ(TileKey::FromId(k.id), t);
+  }
 }
 
 TEST(TileKey, IdLayout) {

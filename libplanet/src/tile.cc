@@ -32,8 +32,11 @@ constexpr int kPosToOrientation[4] = {kSwap, 0, 0, kInvert | kSwap};
 struct HilbertTables {
   // (pos8 << 2 | orientation) -> (x4 << 6 | y4 << 2 | orientation after)
   std::uint16_t pos_to_xy[1 << (2 * kLookupBits + 2)];
-  // The inverse: (x4 << 6 | y4 << 2 | orientation) -> (pos8 << 2 | orientation after)
-  std::uint16_t xy_to_pos[1 << (2 * kLookupBits + 2)];
+  // The inverse, in two tables laid out for TileKey::id, both indexed by
+  // (orientation << 8 | x4 << 4 | y4): the orientation after, times 256 (the
+  // offset of the next lookup: a load feeds the next load directly), and pos8.
+  std::uint16_t xy_to_orientation[1 << (2 * kLookupBits + 2)];
+  std::uint8_t xy_to_pos[1 << (2 * kLookupBits + 2)];
 };
 
 constexpr HilbertTables MakeHilbertTables() {
@@ -50,7 +53,8 @@ constexpr HilbertTables MakeHilbertTables() {
       }
       const int xy = (x << kLookupBits) | y;
       t.pos_to_xy[(pos << 2) | start] = static_cast<std::uint16_t>((xy << 2) | orientation);
-      t.xy_to_pos[(xy << 2) | start] = static_cast<std::uint16_t>((pos << 2) | orientation);
+      t.xy_to_orientation[(start << 8) | xy] = static_cast<std::uint16_t>(orientation << 8);
+      t.xy_to_pos[(start << 8) | xy] = static_cast<std::uint8_t>(pos);
     }
   }
   return t;
@@ -59,6 +63,14 @@ constexpr HilbertTables MakeHilbertTables() {
 constexpr HilbertTables kHilbert = MakeHilbertTables();
 
 constexpr int kMaxLevel = TileKey::kMaxLevel;
+
+// The 8 nibbles of v, each in the low half of its own byte of the result.
+inline std::uint64_t SpreadNibbles(std::uint32_t v) {
+  std::uint64_t r = v;
+  r = (r | (r << 16)) & 0x0000FFFF0000FFFFull;
+  r = (r | (r << 8)) & 0x00FF00FF00FF00FFull;
+  return (r | (r << 4)) & 0x0F0F0F0F0F0F0F0Full;
+}
 
 inline std::uint64_t LowestBitForLevel(int level) {
   return std::uint64_t{1} << (2 * (kMaxLevel - level));
@@ -164,21 +176,30 @@ std::uint64_t TileKey::id() const {
   // The Hilbert position of (x, y), 4 levels per lookup as S2CellId does:
   // pad the coordinates to a multiple of 4 levels, then drop the padding's
   // position bits (a position's prefix does not depend on deeper levels).
-  // Only ceil(level / 4) lookups, and a key is one register word (no
-  // store-forwarding stall on the byte fields).
+  // Only ceil(level / 4) lookups, each indexed by the orientation so far and
+  // one byte of the nibble interleave of x and y (x4 << 4 | y4, computed for
+  // all levels at once).
   const int level = this->level();
   const int chunks = (level + kLookupBits - 1) / kLookupBits;
   const int pad = chunks * kLookupBits - level;
-  const std::uint32_t xs = x() << pad, ys = y() << pad;
-  constexpr std::uint32_t kMask = (1u << kLookupBits) - 1;
+  const std::uint64_t xy = (SpreadNibbles(x() << pad) << kLookupBits) | SpreadNibbles(y() << pad);
   std::uint64_t pos = 0;
-  std::uint32_t bits = 0;  // the orientation; every face starts in orientation 0
-  for (int k = chunks - 1; k >= 0; --k) {
-    bits |= ((xs >> (k * kLookupBits)) & kMask) << (kLookupBits + 2);
-    bits |= ((ys >> (k * kLookupBits)) & kMask) << 2;
-    bits = kHilbert.xy_to_pos[bits];
-    pos = (pos << (2 * kLookupBits)) | (bits >> 2);
-    bits &= kSwap | kInvert;
+  std::uint32_t orientation = 0;  // times 256; every face starts in orientation 0
+  const auto step = [&](int k) {
+    const std::uint32_t cell = (xy >> (8 * k)) & 0xFF;
+    pos = (pos << 8) | kHilbert.xy_to_pos[orientation + cell];
+    orientation = kHilbert.xy_to_orientation[orientation + cell];
+  };
+  switch (chunks) {  // the steps from the top, unrolled (constant shifts, no counter)
+    case 8: step(7); [[fallthrough]];
+    case 7: step(6); [[fallthrough]];
+    case 6: step(5); [[fallthrough]];
+    case 5: step(4); [[fallthrough]];
+    case 4: step(3); [[fallthrough]];
+    case 3: step(2); [[fallthrough]];
+    case 2: step(1); [[fallthrough]];
+    case 1: step(0); break;
+    default: break;  // level 0
   }
   pos >>= 2 * pad;
   return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) |
