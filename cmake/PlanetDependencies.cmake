@@ -9,6 +9,8 @@ include(${CMAKE_CURRENT_LIST_DIR}/PlanetImageDependencies.cmake)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 if(PLANET_BUILD_TOOLS OR PLANET_BUILD_TESTS)
   find_package(CLI11 CONFIG REQUIRED)
+  # Boost.Beast and Boost.Asio (header-only) for `planet-tile serve`.
+  find_package(Boost 1.74 REQUIRED)
 endif()
 if(PLANET_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)

@@ -12,6 +12,8 @@ add_library(planet
   src/tile_codec.cc
   src/store.cc
   src/pyramid.cc
+  src/pyramid_sample.cc
+  src/tile_cache.cc
 )
 add_library(planet::planet ALIAS planet)
 set_target_properties(planet PROPERTIES EXPORT_NAME planet OUTPUT_NAME planet)

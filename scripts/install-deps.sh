@@ -9,6 +9,7 @@ packages=(
   libgeotiff-dev libtiff-dev  # GeoTIFF georeferencing
   libpng-dev zlib1g-dev libdeflate-dev libzstd-dev libsqlite3-dev  # pyramid tiles and archives
   libcli11-dev nlohmann-json3-dev   # planet-tile CLI and JSON output
+  libboost-dev                # Boost.Beast/Asio: planet-tile serve
   libgtest-dev libgmock-dev   # tests
   libbenchmark-dev libs2-dev  # benchmarks (S2 only as a comparison)
 )

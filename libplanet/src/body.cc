@@ -3,6 +3,7 @@
 #include <GeographicLib/Ellipsoid.hpp>
 #include <GeographicLib/Geocentric.hpp>
 #include <GeographicLib/Geodesic.hpp>
+#include <GeographicLib/GeodesicLine.hpp>
 #include <GeographicLib/PolygonArea.hpp>
 #include <charconv>
 #include <cmath>
@@ -196,6 +197,47 @@ double Body::GeodesicPolygonArea(std::span<const LatLon> vertices) const {
   area = std::fabs(area);
   // The polygon splits the body in two; report the smaller part.
   return std::min(area, SurfaceArea() - area);
+}
+
+double Body::GeodesicDistance(const LatLon& from, const LatLon& to) const {
+  double s12 = 0;
+  geodesy_->geodesic.Inverse(from.lat, from.lon, to.lat, to.lon, s12);
+  return s12;
+}
+
+std::vector<LatLon> Body::GeodesicPoints(const LatLon& from, const LatLon& to, int n,
+                                         std::vector<double>* distances) const {
+  if (n < 2) throw std::invalid_argument("a geodesic path needs at least 2 points, not " +
+                                         std::to_string(n));
+  for (const LatLon* p : {&from, &to}) {
+    if (!(p->lat >= -90 && p->lat <= 90) || !std::isfinite(p->lon)) {
+      throw std::invalid_argument("geodesic end point has latitude " + std::to_string(p->lat) +
+                                  " outside [-90, 90] or a non-finite longitude");
+    }
+  }
+  const GeographicLib::GeodesicLine line = geodesy_->geodesic.InverseLine(
+      from.lat, from.lon, to.lat, to.lon,
+      GeographicLib::Geodesic::LATITUDE | GeographicLib::Geodesic::LONGITUDE |
+          GeographicLib::Geodesic::DISTANCE_IN);
+  const double total = line.Distance();
+  std::vector<LatLon> points(static_cast<std::size_t>(n));
+  if (distances) distances->assign(points.size(), 0.0);
+  for (int k = 0; k < n; ++k) {
+    // The ends are the inputs themselves, not the line evaluated there.
+    LatLon p;
+    const double s = k == n - 1 ? total : total * k / (n - 1);
+    if (k == 0) {
+      p = from;
+    } else if (k == n - 1) {
+      p = to;
+    } else {
+      line.Position(s, p.lat, p.lon);
+    }
+    p.lon = WrapLongitude(p.lon);
+    points[static_cast<std::size_t>(k)] = p;
+    if (distances) (*distances)[static_cast<std::size_t>(k)] = s;
+  }
+  return points;
 }
 
 }  // namespace planet

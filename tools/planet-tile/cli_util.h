@@ -32,6 +32,7 @@ void AddBuildCommand(CLI::App& app, Runner& run);
 void AddInfoCommand(CLI::App& app, Runner& run);
 void AddVerifyCommand(CLI::App& app, Runner& run);
 void AddSampleCommand(CLI::App& app, Runner& run);
+void AddServeCommand(CLI::App& app, Runner& run);
 
 /// Adds --body NAME (wgs84, sphere, moon, mars, sphere:R, a,b).
 void AddBodyOption(CLI::App& cmd, std::string& body);

@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   planet::cli::AddInfoCommand(app, run);
   planet::cli::AddVerifyCommand(app, run);
   planet::cli::AddSampleCommand(app, run);
+  planet::cli::AddServeCommand(app, run);
 
   // A first word that is neither an option nor a subcommand is a typo of a
   // command: say so (CLI11 alone would only say that one is required).

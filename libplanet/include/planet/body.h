@@ -16,6 +16,7 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "planet/coords.h"
 
@@ -115,6 +116,19 @@ class Body {
   /// accurate to round-off for |f| <= 0.01. Positive for either orientation
   /// (the smaller of the two regions the polygon bounds).
   double GeodesicPolygonArea(std::span<const LatLon> vertices) const;
+
+  /// The length in metres of the shortest geodesic between geodetic
+  /// `from` and `to` (degrees; latitudes in [-90, 90]), GeographicLib::Geodesic
+  /// (a great circle on a sphere); accurate to round-off for |f| <= 0.01.
+  double GeodesicDistance(const LatLon& from, const LatLon& to) const;
+
+  /// `n` >= 2 points spaced equally along the shortest geodesic from `from`
+  /// to `to` (degrees), both ends included: point k lies k / (n - 1) of the
+  /// way, at the distance (metres from `from`) stored in `distances` when
+  /// that is not null. Longitudes in [-180, 180). Throws
+  /// std::invalid_argument for n < 2 or a latitude outside [-90, 90].
+  std::vector<LatLon> GeodesicPoints(const LatLon& from, const LatLon& to, int n,
+                                     std::vector<double>* distances = nullptr) const;
 
   /// Bodies are equal when their radii are.
   friend bool operator==(const Body& x, const Body& y) { return x.a_ == y.a_ && x.b_ == y.b_; }

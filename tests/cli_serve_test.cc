@@ -1,0 +1,431 @@
+// `planet-tile serve` end to end: the real process on a free loopback port,
+// spoken to over raw sockets (so that malformed, hostile, idle and slow
+// clients can be played exactly), stopped by SIGTERM.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "cli_test_util.h"
+
+namespace planet {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using nlohmann::json;
+
+// A running `planet-tile serve`; stopped (SIGTERM) by Stop or the destructor.
+class ServerProcess {
+ public:
+  explicit ServerProcess(const std::vector<std::string>& args) {
+    int out[2];
+    if (pipe(out) != 0) return;
+    pid_ = fork();
+    if (pid_ == 0) {
+      dup2(out[1], 1);
+      close(out[0]);
+      close(out[1]);
+      std::vector<char*> argv{const_cast<char*>(PLANET_TILE_PATH), const_cast<char*>("serve")};
+      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+      argv.push_back(nullptr);
+      execv(PLANET_TILE_PATH, argv.data());
+      _exit(127);
+    }
+    close(out[1]);
+    out_ = out[0];
+    // The first line names the address: "planet-tile serve: http://127.0.0.1:PORT/ ...".
+    const auto deadline = Clock::now() + std::chrono::seconds(20);
+    while (output_.find('\n') == std::string::npos && Clock::now() < deadline && !eof_) {
+      ReadSome(100);
+    }
+    const std::size_t at = output_.find("http://127.0.0.1:");
+    if (at != std::string::npos) port_ = std::atoi(output_.c_str() + at + 17);
+  }
+  ~ServerProcess() { Stop(); }
+
+  int port() const { return port_; }
+  const std::string& output() const { return output_; }
+
+  // SIGTERM, then the exit status (or 128 + signal); the rest of the output
+  // lands in output().
+  int Stop() {
+    if (pid_ <= 0) return status_;
+    kill(pid_, SIGTERM);
+    while (ReadSome(5000)) {
+    }
+    int st = 0;
+    waitpid(pid_, &st, 0);
+    close(out_);
+    pid_ = -1;
+    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
+    return status_;
+  }
+
+ private:
+  bool ReadSome(int timeout_ms) {
+    pollfd p{out_, POLLIN, 0};
+    if (poll(&p, 1, timeout_ms) <= 0) return false;
+    char buf[4096];
+    const ssize_t n = read(out_, buf, sizeof buf);
+    if (n <= 0) {
+      eof_ = true;
+      return false;
+    }
+    output_.append(buf, static_cast<std::size_t>(n));
+    return true;
+  }
+  pid_t pid_ = -1;
+  int out_ = -1, port_ = 0, status_ = -1;
+  bool eof_ = false;
+  std::string output_;
+};
+
+// A raw TCP client.
+class Client {
+ public:
+  explicit Client(int port) {
+    fd_ = socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (connect(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+      close(fd_);
+      fd_ = -1;
+    }
+    const int one = 1;
+    if (fd_ >= 0) setsockopt(fd_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  }
+  ~Client() {
+    if (fd_ >= 0) close(fd_);
+  }
+  bool ok() const { return fd_ >= 0; }
+  bool Send(const std::string& bytes) {
+    return fd_ >= 0 && ::send(fd_, bytes.data(), bytes.size(), MSG_NOSIGNAL) ==
+                           static_cast<ssize_t>(bytes.size());
+  }
+  // Reads until `n` bytes are buffered, the peer closes, or the timeout.
+  // Returns whether the connection is still open.
+  bool ReadFor(int timeout_ms, std::size_t want = SIZE_MAX) {
+    const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
+    while (buffer_.size() < want) {
+      const int left = static_cast<int>(
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count());
+      if (left <= 0) return true;
+      pollfd p{fd_, POLLIN, 0};
+      if (poll(&p, 1, left) <= 0) return true;
+      char buf[65536];
+      const ssize_t n = recv(fd_, buf, sizeof buf, 0);
+      if (n <= 0) return false;
+      buffer_.append(buf, static_cast<std::size_t>(n));
+    }
+    return true;
+  }
+
+  struct Reply {
+    int status = 0;
+    std::map<std::string, std::string> headers;  // names lower-cased
+    std::string body;
+  };
+  // Reads one complete response (Content-Length framed, or head only for
+  // HEAD/304/204). status 0 when none arrived in time.
+  Reply ReadReply(bool head = false, int timeout_ms = 10000) {
+    Reply r;
+    const auto deadline = Clock::now() + std::chrono::milliseconds(timeout_ms);
+    std::size_t end;
+    while ((end = buffer_.find("\r\n\r\n")) == std::string::npos) {
+      if (Clock::now() > deadline || !ReadFor(100, buffer_.size() + 1)) {
+        if (buffer_.find("\r\n\r\n") == std::string::npos) return r;
+      }
+    }
+    const std::string head_text = buffer_.substr(0, end);
+    std::size_t line_end = head_text.find("\r\n");
+    r.status = std::atoi(head_text.c_str() + 9);
+    while (line_end != std::string::npos) {
+      const std::size_t next = head_text.find("\r\n", line_end + 2);
+      const std::string line = head_text.substr(line_end + 2, next - line_end - 2);
+      const std::size_t colon = line.find(':');
+      std::string name = line.substr(0, colon);
+      for (char& c : name) c = static_cast<char>(std::tolower(c));
+      r.headers[name] = line.substr(colon + 2);
+      line_end = next;
+    }
+    std::size_t length = 0;
+    if (!head && r.status != 304 && r.status != 204 && r.headers.count("content-length")) {
+      length = std::stoul(r.headers["content-length"]);
+    }
+    while (buffer_.size() < end + 4 + length && Clock::now() < deadline) {
+      if (!ReadFor(100, end + 4 + length)) break;
+    }
+    r.body = buffer_.substr(end + 4, length);
+    buffer_.erase(0, std::min(buffer_.size(), end + 4 + length));
+    return r;
+  }
+
+ private:
+  int fd_ = -1;
+  std::string buffer_;
+};
+
+std::string Get(const std::string& target, const std::string& extra = "") {
+  return "GET " + target + " HTTP/1.1\r\nHost: 127.0.0.1\r\n" + extra + "\r\n";
+}
+
+Client::Reply Fetch(int port, const std::string& target, const std::string& extra = "") {
+  Client c(port);
+  c.Send(Get(target, extra));
+  return c.ReadReply();
+}
+
+std::string ReadFile(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), {}};
+}
+
+class ServeTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("planet_cli_serve_" + std::to_string(getpid()));
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+    pyramid_ = (dir_ / "etopo").string();
+    const auto r = testing::RunProgram(
+        PLANET_TILE_PATH, {"build", std::string(PLANET_DATA_DIR) + "/etopo5.tif", "-o", pyramid_,
+                           "--tile-size", "64", "--max-level", "2"});
+    ASSERT_EQ(r.status, 0) << r.err;
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+  static fs::path dir_;
+  static std::string pyramid_;
+};
+fs::path ServeTest::dir_;
+std::string ServeTest::pyramid_;
+
+TEST_F(ServeTest, ServesEveryEndpointAndStopsCleanlyOnSigterm) {
+  ServerProcess server({pyramid_, "--port", "0", "--threads", "2"});
+  ASSERT_GT(server.port(), 0) << server.output();
+  EXPECT_NE(server.output().find("serving " + pyramid_ + " (directory elevation, levels 0..2"),
+            std::string::npos)
+      << server.output();
+  const int port = server.port();
+
+  Client::Reply r = Fetch(port, "/health");
+  EXPECT_EQ(r.status, 200);
+  EXPECT_EQ(json::parse(r.body)["status"], "ok");
+  EXPECT_EQ(r.headers["access-control-allow-origin"], "*");
+  EXPECT_FALSE(r.headers["date"].empty());
+
+  r = Fetch(port, "/metadata");
+  ASSERT_EQ(r.status, 200);
+  const json meta = json::parse(r.body);
+  EXPECT_EQ(meta["manifest"], json::parse(ReadFile(fs::path(pyramid_) / "manifest.json")));
+  const std::string tmpl = meta["tiles"][0];
+  EXPECT_EQ(tmpl.rfind("http://127.0.0.1/tiles/{face}/{level}/{x}/{y}.f32s?v=", 0), 0u) << tmpl;
+
+  // A tile: the file's bytes; again with its ETag: 304; a range: 206.
+  const std::string file = ReadFile(fs::path(pyramid_) / "tiles/4/2/1/3.f32s");
+  r = Fetch(port, "/tiles/4/2/1/3.f32s");
+  ASSERT_EQ(r.status, 200);
+  EXPECT_EQ(r.body, file);
+  EXPECT_EQ(r.headers["content-type"], "application/octet-stream");
+  const std::string etag = r.headers["etag"];
+  ASSERT_FALSE(etag.empty());
+  r = Fetch(port, "/tiles/4/2/1/3.f32s", "If-None-Match: " + etag + "\r\n");
+  EXPECT_EQ(r.status, 304);
+  EXPECT_TRUE(r.body.empty());
+  r = Fetch(port, "/tiles/4/2/1/3.f32s", "Range: bytes=100-199\r\n");
+  EXPECT_EQ(r.status, 206);
+  EXPECT_EQ(r.body, file.substr(100, 100));
+  EXPECT_EQ(r.headers["content-range"], "bytes 100-199/" + std::to_string(file.size()));
+  {
+    Client c(port);
+    c.Send("HEAD /tiles/4/2/1/3.f32s HTTP/1.1\r\nHost: x\r\n\r\n");
+    r = c.ReadReply(true);
+    EXPECT_EQ(r.status, 200);
+    EXPECT_EQ(r.headers["content-length"], std::to_string(file.size()));
+  }
+
+  r = Fetch(port, "/sample?lat=27.988&lon=86.925");
+  ASSERT_EQ(r.status, 200);
+  EXPECT_GT(json::parse(r.body)["value"].get<double>(), 3000);  // the Himalaya
+  r = Fetch(port, "/profile?from=0,-30&to=0,30&n=7");
+  ASSERT_EQ(r.status, 200);
+  EXPECT_EQ(json::parse(r.body)["points"].size(), 7u);
+
+  // Every error is JSON with its status.
+  const std::pair<std::string, int> errors[] = {
+      {"/tiles/0/0/0/zz", 400}, {"/tiles/0/9/0/0", 404}, {"/tiles/7/0/0/0", 404},
+      {"/sample?lat=x&lon=0", 400}, {"/nowhere", 404},
+  };
+  for (const auto& [target, status] : errors) {
+    r = Fetch(port, target);
+    EXPECT_EQ(r.status, status) << target;
+    EXPECT_EQ(json::parse(r.body)["status"], status) << target;
+  }
+  {
+    Client c(port);
+    c.Send("DELETE /tiles/0/0/0/0 HTTP/1.1\r\nHost: x\r\n\r\n");
+    r = c.ReadReply();
+    EXPECT_EQ(r.status, 405);
+    EXPECT_EQ(r.headers["allow"], "GET, HEAD, OPTIONS");
+  }
+
+  EXPECT_EQ(server.Stop(), 0);
+  EXPECT_NE(server.output().find("planet-tile serve: stopped after"), std::string::npos)
+      << server.output();
+}
+
+TEST_F(ServeTest, NothingOutsideThePyramidCanBeRead) {
+  ServerProcess server({pyramid_, "--port", "0"});
+  ASSERT_GT(server.port(), 0);
+  const char* attacks[] = {
+      "/tiles/../manifest.json",      "/tiles/0/0/0/../../../manifest.json",
+      "/%2e%2e/%2e%2e/etc/passwd",    "/tiles/0%2f0%2f0%2f0",
+      "/tiles/..%5c..%5cmanifest.json", "/tiles/0/0/0/0%00.f32s",
+      "//etc/passwd",                 "/tiles/0/0/0/0.f32s/../../../../etc/passwd",
+  };
+  for (const char* target : attacks) {
+    const Client::Reply r = Fetch(server.port(), target);
+    EXPECT_EQ(r.status, 400) << target;
+    EXPECT_EQ(r.body.find("\"format_version\""), std::string::npos) << target;
+  }
+  // Absolute-form and asterisk targets are not paths of this server.
+  EXPECT_EQ(Fetch(server.port(), "http://evil/../../etc/passwd").status, 400);
+  // A target longer than 2048 bytes: 414; a head over 8 KiB: 431; garbage: 400.
+  EXPECT_EQ(Fetch(server.port(), "/tiles/" + std::string(3000, '0')).status, 414);
+  EXPECT_EQ(Fetch(server.port(), "/health", "X-Big: " + std::string(9000, 'a') + "\r\n").status,
+            431);
+  {
+    Client c(server.port());
+    c.Send("THIS IS NOT HTTP\r\n\r\n");
+    EXPECT_EQ(c.ReadReply().status, 400);
+  }
+  EXPECT_EQ(Fetch(server.port(), "/health").status, 200);  // still serving
+}
+
+TEST_F(ServeTest, KeepAlivePipeliningAndConcurrentClients) {
+  ServerProcess server({pyramid_, "--port", "0", "--threads", "2"});
+  ASSERT_GT(server.port(), 0);
+  {
+    // Three requests in one write, answered in order on one connection.
+    Client c(server.port());
+    c.Send(Get("/tiles/0/0/0/0") + Get("/health") + Get("/tiles/0/1/1/1"));
+    EXPECT_EQ(c.ReadReply().body, ReadFile(fs::path(pyramid_) / "tiles/0/0/0/0.f32s"));
+    EXPECT_EQ(c.ReadReply().status, 200);
+    EXPECT_EQ(c.ReadReply().body, ReadFile(fs::path(pyramid_) / "tiles/0/1/1/1.f32s"));
+  }
+  std::vector<std::string> files;
+  std::vector<std::string> targets;
+  for (int f = 0; f < 6; ++f) {
+    for (int y = 0; y < 4; ++y) {
+      for (int x = 0; x < 4; ++x) {
+        const std::string key = std::to_string(f) + "/2/" + std::to_string(x) + "/" +
+                                std::to_string(y);
+        targets.push_back("/tiles/" + key);
+        files.push_back(ReadFile(fs::path(pyramid_) / ("tiles/" + key + ".f32s")));
+      }
+    }
+  }
+  std::atomic<int> good{0}, bad{0};
+  std::vector<std::thread> clients;
+  for (int t = 0; t < 16; ++t) {
+    clients.emplace_back([&, t] {
+      Client c(server.port());
+      for (int k = 0; k < 24; ++k) {
+        const std::size_t i = (t * 7 + k * 5) % targets.size();
+        c.Send(Get(targets[i]));
+        const Client::Reply r = c.ReadReply();
+        (r.status == 200 && r.body == files[i] ? good : bad)++;
+      }
+    });
+  }
+  for (auto& c : clients) c.join();
+  EXPECT_EQ(good.load(), 16 * 24);
+  EXPECT_EQ(bad.load(), 0);
+}
+
+TEST_F(ServeTest, IdleAndSlowClientsCannotStarveTheWorkers) {
+  ServerProcess server({pyramid_, "--port", "0", "--threads", "2", "--timeout", "2"});
+  ASSERT_GT(server.port(), 0);
+  // Far more idle connections than threads, and clients trickling a request
+  // head byte by byte.
+  std::vector<std::unique_ptr<Client>> idle;
+  for (int i = 0; i < 64; ++i) idle.push_back(std::make_unique<Client>(server.port()));
+  std::vector<std::unique_ptr<Client>> slow;
+  for (int i = 0; i < 8; ++i) {
+    slow.push_back(std::make_unique<Client>(server.port()));
+    slow.back()->Send("GET /heal");
+  }
+  // A normal client is answered at once all the same.
+  const auto start = Clock::now();
+  EXPECT_EQ(Fetch(server.port(), "/health").status, 200);
+  EXPECT_LT(Clock::now() - start, std::chrono::seconds(1));
+  // The trickling clients are closed when their deadline (2 s) passes, even
+  // though they keep sending.
+  const auto t0 = Clock::now();
+  bool all_closed = false;
+  while (!all_closed && Clock::now() - t0 < std::chrono::seconds(8)) {
+    all_closed = true;
+    for (auto& c : slow) {
+      c->Send("t");
+      all_closed = !c->ReadFor(50) && all_closed;
+    }
+  }
+  EXPECT_TRUE(all_closed);
+  EXPECT_GE(Clock::now() - t0, std::chrono::milliseconds(1000));
+  // So are the idle ones.
+  for (auto& c : idle) EXPECT_FALSE(c->ReadFor(3000));
+  EXPECT_EQ(Fetch(server.port(), "/health").status, 200);
+  EXPECT_EQ(server.Stop(), 0);
+  EXPECT_NE(server.output().find("timed out"), std::string::npos);
+}
+
+TEST_F(ServeTest, RefusesMissingOrCorruptPyramidsAndBusyPortsAtStart) {
+  auto r = testing::RunProgram(PLANET_TILE_PATH, {"serve", (dir_ / "nope").string()});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "planet-tile: error: pyramid '" + (dir_ / "nope").string() +
+                       "' does not exist\n");
+  EXPECT_TRUE(r.out.empty());
+  const fs::path corrupt = dir_ / "corrupt";
+  fs::create_directories(corrupt);
+  std::ofstream(corrupt / "manifest.json") << "{\"format_version\": 1, \"body\": ";
+  r = testing::RunProgram(PLANET_TILE_PATH, {"serve", corrupt.string()});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err.rfind("planet-tile: error: " + (corrupt / "manifest.json").string() +
+                            ": not valid JSON",
+                        0),
+            0u)
+      << r.err;
+  const fs::path junk = dir_ / "junk.sqlite";
+  std::ofstream(junk) << "not a database";
+  r = testing::RunProgram(PLANET_TILE_PATH, {"serve", junk.string()});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("is neither a pyramid directory nor a SQLite archive"), std::string::npos);
+
+  ServerProcess first({pyramid_, "--port", "0"});
+  ASSERT_GT(first.port(), 0);
+  r = testing::RunProgram(PLANET_TILE_PATH,
+                          {"serve", pyramid_, "--port", std::to_string(first.port())});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err, "planet-tile: error: cannot listen on 127.0.0.1:" +
+                       std::to_string(first.port()) + ": bind: Address already in use\n");
+  r = testing::RunProgram(PLANET_TILE_PATH, {"serve", pyramid_, "--port", "70000"});
+  EXPECT_EQ(r.status, 2);
+}
+
+}  // namespace
+}  // namespace planet
