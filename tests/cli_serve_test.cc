@@ -394,6 +394,26 @@ TEST_F(ServeTest, IdleAndSlowClientsCannotStarveTheWorkers) {
   EXPECT_NE(server.output().find("timed out"), std::string::npos);
 }
 
+TEST_F(ServeTest, ServesArchivesLikeDirectories) {
+  const std::string archive = (dir_ / "etopo.sqlite").string();
+  const auto b = testing::RunProgram(
+      PLANET_TILE_PATH, {"build", std::string(PLANET_DATA_DIR) + "/etopo5.tif", "-o", archive,
+                         "--format", "archive", "--tile-size", "64", "--max-level", "2"});
+  ASSERT_EQ(b.status, 0) << b.err;
+  ServerProcess dir_server({pyramid_, "--port", "0"});
+  ServerProcess archive_server({archive, "--port", "0"});
+  ASSERT_GT(archive_server.port(), 0) << archive_server.output();
+  EXPECT_NE(archive_server.output().find("(archive elevation"), std::string::npos);
+  for (const char* target : {"/tiles/0/0/0/0", "/tiles/5/2/3/1.f32s", "/sample?lat=10&lon=20"}) {
+    Client::Reply a = Fetch(archive_server.port(), target);
+    Client::Reply d = Fetch(dir_server.port(), target);
+    EXPECT_EQ(a.status, 200) << target;
+    EXPECT_EQ(a.body, d.body) << target;
+    EXPECT_EQ(a.headers["etag"], d.headers["etag"]) << target;
+  }
+  EXPECT_EQ(Fetch(archive_server.port(), "/tiles/0/3/0/0").status, 404);
+}
+
 TEST_F(ServeTest, RefusesMissingOrCorruptPyramidsAndBusyPortsAtStart) {
   auto r = testing::RunProgram(PLANET_TILE_PATH, {"serve", (dir_ / "nope").string()});
   EXPECT_EQ(r.status, 1);

@@ -1,8 +1,13 @@
 // Tile stores: the manifest, the directory tree and the SQLite archive.
 #include "planet/store.h"
 
+#include <fcntl.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
 
 #include <algorithm>
 #include <cinttypes>
@@ -140,12 +145,30 @@ class DirectoryStore final : public TileStore {
   }
   StoreFormat format() const override { return StoreFormat::kDirectory; }
   std::optional<std::vector<std::uint8_t>> ReadBytes(const TileKey& tile) const override {
+    // POSIX calls, not a stream: this is the server's cold path.
     const fs::path p = root_ / DirectoryTilePath(tile, manifest().format);
-    std::ifstream in(p, std::ios::binary);
-    if (!in) return std::nullopt;
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                    std::istreambuf_iterator<char>());
-    if (in.bad()) throw InputError("cannot read '" + p.string() + "'");
+    const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) {
+      if (errno == ENOENT || errno == ENOTDIR) return std::nullopt;
+      throw InputError("cannot read '" + p.string() + "': " + std::strerror(errno));
+    }
+    struct stat st {};
+    std::vector<std::uint8_t> bytes;
+    bool ok = ::fstat(fd, &st) == 0;
+    if (ok) {
+      bytes.resize(static_cast<std::size_t>(st.st_size));
+      std::size_t done = 0;
+      while (ok && done < bytes.size()) {
+        const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n == 0) errno = EIO;  // the file shrank while being read
+        ok = n > 0;
+        if (ok) done += static_cast<std::size_t>(n);
+      }
+    }
+    const int err = errno;
+    ::close(fd);
+    if (!ok) throw InputError("cannot read '" + p.string() + "': " + std::strerror(err));
     return bytes;
   }
   std::vector<std::uint64_t> TileIds(int level) const override {
@@ -192,15 +215,22 @@ class ArchiveStore final : public TileStore {
   StoreFormat format() const override { return StoreFormat::kArchive; }
   std::optional<std::vector<std::uint8_t>> ReadBytes(const TileKey& tile) const override {
     std::lock_guard lock(mutex_);
-    Stmt st(*db_, "SELECT data FROM tiles WHERE id = ?");
-    sqlite3_bind_int64(st.s, 1, SqlId(tile.id()));
-    const int rc = sqlite3_step(st.s);
+    // One statement prepared once and reset after each read (a served
+    // archive reads tiles all day).
+    if (!read_) read_ = std::make_unique<Stmt>(*db_, "SELECT data FROM tiles WHERE id = ?");
+    sqlite3_stmt* st = read_->s;
+    struct Reset {
+      sqlite3_stmt* s;
+      ~Reset() { sqlite3_reset(s); }
+    } reset{st};
+    sqlite3_bind_int64(st, 1, SqlId(tile.id()));
+    const int rc = sqlite3_step(st);
     if (rc == SQLITE_DONE) return std::nullopt;
     if (rc != SQLITE_ROW) {
       throw InputError("cannot read '" + db_->path + "': " + sqlite3_errmsg(db_->db));
     }
-    const auto* p = static_cast<const std::uint8_t*>(sqlite3_column_blob(st.s, 0));
-    const int n = sqlite3_column_bytes(st.s, 0);
+    const auto* p = static_cast<const std::uint8_t*>(sqlite3_column_blob(st, 0));
+    const int n = sqlite3_column_bytes(st, 0);
     return std::vector<std::uint8_t>(p, p + n);
   }
   std::vector<std::uint64_t> TileIds(int level) const override {
@@ -233,6 +263,7 @@ class ArchiveStore final : public TileStore {
  private:
   std::unique_ptr<Db> db_;
   mutable std::mutex mutex_;
+  mutable std::unique_ptr<Stmt> read_;  // finalized before db_ closes (declared after it)
 };
 
 // ---------------------------------------------------------------------------

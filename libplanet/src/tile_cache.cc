@@ -1,6 +1,6 @@
 #include "planet/tile_cache.h"
 
-#include <zlib.h>
+#include <libdeflate.h>
 
 #include <cmath>
 #include <cstdio>
@@ -14,17 +14,11 @@
 namespace planet {
 
 std::string StrongETag(std::span<const std::uint8_t> bytes) {
-  // zlib's crc32 takes uInt lengths: feed large buffers in pieces.
-  uLong crc = crc32(0L, Z_NULL, 0);
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const std::size_t n = std::min<std::size_t>(bytes.size() - done, 1u << 30);
-    crc = crc32(crc, bytes.data() + done, static_cast<uInt>(n));
-    done += n;
-  }
+  // libdeflate's CRC-32 (the zlib polynomial) runs at several GB/s with
+  // carry-less multiplication: a tile's tag costs microseconds.
+  const std::uint32_t crc = libdeflate_crc32(0, bytes.data(), bytes.size());
   char text[48];
-  std::snprintf(text, sizeof text, "\"%zx-%08lx\"", bytes.size(),
-                static_cast<unsigned long>(crc));
+  std::snprintf(text, sizeof text, "\"%zx-%08x\"", bytes.size(), static_cast<unsigned>(crc));
   return text;
 }
 
