@@ -125,6 +125,25 @@ for c in 4 16 64; do
   echo "| $c | planet-tile | $p_rps | $p_p50 | $p_p90 | $p_p99 | $p_err | $p_mbs | $ratio |"
 done
 
+# Two processes behind one port (SO_REUSEPORT), one thread each, against
+# one process with two threads (issue 9: the server is stateless).
+reuse_port=18083
+"$tool" serve pyramid --port $reuse_port --reuse-port --threads 1 --cache-mb 32 > reuse1.log &
+reuse1=$!
+"$tool" serve pyramid --port $reuse_port --reuse-port --threads 1 --cache-mb 32 > reuse2.log &
+reuse2=$!
+sleep 1
+for i in $(seq 50); do
+  curl -sf "http://127.0.0.1:$reuse_port/health" >/dev/null && break
+  sleep 0.1
+done
+for c in 16 64; do
+  read -r r_rps r_p50 r_p90 r_p99 r_err r_mbs < <(run_wrk $reuse_port "$c" "$seconds")
+  echo "| $c | planet-tile, 2 processes x 1 thread (--reuse-port) | $r_rps | $r_p50 | $r_p90 | $r_p99 | $r_err | $r_mbs | |"
+done
+kill $reuse1 $reuse2
+wait $reuse1 $reuse2 2>/dev/null || true
+
 echo
 echo "memory of planet-tile serve during ${soak}s at 64 connections (RSS MB, every 5 s):"
 rss() { awk '/VmRSS/ { printf "%.1f", $2 / 1024 }' "/proc/$planet_pid/status"; }

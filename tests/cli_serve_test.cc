@@ -414,6 +414,28 @@ TEST_F(ServeTest, ServesArchivesLikeDirectories) {
   EXPECT_EQ(Fetch(archive_server.port(), "/tiles/0/3/0/0").status, 404);
 }
 
+TEST_F(ServeTest, SeveralProcessesShareOnePortWithReusePort) {
+  ServerProcess first({pyramid_, "--port", "0", "--reuse-port", "--threads", "1"});
+  ASSERT_GT(first.port(), 0);
+  const std::string port = std::to_string(first.port());
+  ServerProcess second({pyramid_, "--port", port, "--reuse-port", "--threads", "1"});
+  ASSERT_EQ(second.port(), first.port()) << second.output();
+  // The kernel spreads connections over both; each answers the same bytes.
+  for (int k = 0; k < 40; ++k) {
+    const Client::Reply r = Fetch(first.port(), "/tiles/1/1/0/1");
+    ASSERT_EQ(r.status, 200);
+    EXPECT_EQ(r.body, ReadFile(fs::path(pyramid_) / "tiles/1/1/0/1.f32s"));
+  }
+  EXPECT_EQ(first.Stop(), 0);
+  EXPECT_EQ(second.Stop(), 0);
+  // "stopped after N requests": with 40 connections both got some.
+  for (const ServerProcess* p : {&first, &second}) {
+    const std::size_t at = p->output().find("stopped after ");
+    ASSERT_NE(at, std::string::npos);
+    EXPECT_GT(std::atoi(p->output().c_str() + at + 14), 0) << p->output();
+  }
+}
+
 TEST_F(ServeTest, RefusesMissingOrCorruptPyramidsAndBusyPortsAtStart) {
   auto r = testing::RunProgram(PLANET_TILE_PATH, {"serve", (dir_ / "nope").string()});
   EXPECT_EQ(r.status, 1);

@@ -77,6 +77,8 @@ void AddServeCommand(CLI::App& app, Runner& run) {
   cmd->add_option("--max-connections", opts->server.max_connections,
                   "Open connections at most; more get 503 (default 4096)")
       ->check(CLI::Range(1, 1000000));
+  cmd->add_flag("--reuse-port", opts->server.reuse_port,
+               "Let several serve processes share the port (SO_REUSEPORT)");
   cmd->callback([opts, &run] { run = [opts] { return RunServe(*opts); }; });
 }
 

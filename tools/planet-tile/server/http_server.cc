@@ -306,6 +306,11 @@ HttpServer::HttpServer(std::shared_ptr<const TileService> service, const ServerO
   check("open");
   s.acceptor->set_option(net::socket_base::reuse_address(true), ec);
   check("set SO_REUSEADDR");
+  if (options.reuse_port) {
+    using ReusePort = net::detail::socket_option::boolean<SOL_SOCKET, SO_REUSEPORT>;
+    s.acceptor->set_option(ReusePort(true), ec);
+    check("set SO_REUSEPORT");
+  }
   s.acceptor->bind(endpoint, ec);
   check("bind");
   s.acceptor->listen(net::socket_base::max_listen_connections, ec);

@@ -30,6 +30,9 @@ struct ServerOptions {
   int max_connections = 4096;
   /// Requests served on one connection before it is closed (keep-alive).
   int max_requests_per_connection = 10000;
+  /// SO_REUSEPORT: several server processes may bind the same port, and the
+  /// kernel spreads new connections over them (Linux).
+  bool reuse_port = false;
 };
 
 /// What the server counted, for the summary printed at exit.
