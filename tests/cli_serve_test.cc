@@ -60,11 +60,11 @@ class ServerProcess {
   int port() const { return port_; }
   const std::string& output() const { return output_; }
 
-  // SIGTERM, then the exit status (or 128 + signal); the rest of the output
-  // lands in output().
-  int Stop() {
+  // `signal` (SIGTERM or SIGINT), then the exit status (or 128 + signal);
+  // the rest of the output lands in output().
+  int Stop(int signal = SIGTERM) {
     if (pid_ <= 0) return status_;
-    kill(pid_, SIGTERM);
+    kill(pid_, signal);
     while (ReadSome(5000)) {
     }
     int st = 0;
@@ -356,6 +356,10 @@ TEST_F(ServeTest, KeepAlivePipeliningAndConcurrentClients) {
   for (auto& c : clients) c.join();
   EXPECT_EQ(good.load(), 16 * 24);
   EXPECT_EQ(bad.load(), 0);
+  // Ctrl-C stops it as cleanly as SIGTERM.
+  EXPECT_EQ(server.Stop(SIGINT), 0);
+  EXPECT_NE(server.output().find("stopped after 387 requests on 17 connections"), std::string::npos)
+      << server.output();
 }
 
 TEST_F(ServeTest, IdleAndSlowClientsCannotStarveTheWorkers) {
