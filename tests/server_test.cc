@@ -11,6 +11,7 @@
 #include "planet/pyramid.h"
 #include "planet/raster.h"
 #include "test_geotiff.h"
+#include "test_pyramid.h"
 #include "tile_service.h"
 
 namespace planet::server {
@@ -48,7 +49,11 @@ TEST(HttpUtil, TargetsSplitDecodeAndRefuseTraversal) {
   long_target[0] = '/';
   EXPECT_EQ(StatusOf([&] { ParseTarget(long_target); }), 414);
   std::string many = "/a?";
-  for (std::size_t i = 0; i <= kMaxQueryParameters; ++i) many += "p" + std::to_string(i) + "=1&";
+  for (std::size_t i = 0; i <= kMaxQueryParameters; ++i) {
+    many += 'p';
+    many += std::to_string(i);
+    many += "=1&";
+  }
   EXPECT_EQ(StatusOf([&] { ParseTarget(many); }), 400);
 }
 
@@ -113,17 +118,8 @@ TEST(HttpUtil, IfNoneMatchAndDates) {
 class ServiceTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("planet_server_" + std::to_string(getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    auto src = RasterSource::Open(std::string(PLANET_DATA_DIR) + "/etopo5.tif");
-    PyramidBuildOptions o;
-    o.output = (dir_ / "global").string();
-    o.layout = {64, 1};
-    o.max_level = 2;
-    o.threads = 2;
-    BuildPyramid(*src, Body(), Mapping(), o);
-    global_ = std::shared_ptr<const TileStore>(TileStore::Open(o.output));
+    dir_ = testing::SuiteDir("server");
+    global_ = testing::BuildEtopoPyramid((dir_ / "global").string());
 
     testing::TestTiff tif;
     tif.width = 40;
@@ -135,7 +131,9 @@ class ServiceTest : public ::testing::Test {
     const std::string in = (dir_ / "regional.tif").string();
     testing::WriteTestTiff(in, tif);
     auto rsrc = RasterSource::Open(in);
+    PyramidBuildOptions o;
     o.output = (dir_ / "regional").string();
+    o.layout = {64, 1};
     o.max_level = 3;
     BuildPyramid(*rsrc, Body(), Mapping(), o);
     regional_ = std::shared_ptr<const TileStore>(TileStore::Open(o.output));

@@ -15,6 +15,7 @@
 
 #include "planet/pyramid.h"
 #include "planet/raster.h"
+#include "test_pyramid.h"
 
 namespace planet {
 namespace {
@@ -26,17 +27,8 @@ namespace fs = std::filesystem;
 class TileCacheTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    dir_ = fs::temp_directory_path() / ("planet_tile_cache_" + std::to_string(getpid()));
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-    auto src = RasterSource::Open(std::string(PLANET_DATA_DIR) + "/etopo5.tif");
-    PyramidBuildOptions o;
-    o.output = (dir_ / "global").string();
-    o.layout = {64, 1};
-    o.max_level = 2;
-    o.threads = 2;
-    BuildPyramid(*src, Body(), Mapping(MappingMethod::kQsc), o);
-    global_ = std::shared_ptr<const TileStore>(TileStore::Open(o.output));
+    dir_ = testing::SuiteDir("tile_cache");
+    global_ = testing::BuildEtopoPyramid((dir_ / "global").string(), Mapping(MappingMethod::kQsc));
   }
   static void TearDownTestSuite() {
     global_.reset();
