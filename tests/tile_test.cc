@@ -241,9 +241,9 @@ TEST(Chain, LocateTileIsTheExactChainsTileAtTileEdges) {
   for (double c : {1.1823, 0.01, 50.0}) mappings.emplace_back(MappingMethod::kTangent, c);
   for (double c : {0.01, 5.0, 40.0}) mappings.emplace_back(MappingMethod::kLogistic, c);
   for (double c : {0.01, 3.0, 20.0}) mappings.emplace_back(MappingMethod::kTanh, c);
-  const double offsets[] = {0,      1e-16,  -1e-16,   3e-16,   -3e-16,  1e-15, -1e-15,
-                            1e-14,  -1e-14, 4.5e-13,  -4.5e-13, 9e-13,  -9e-13, 1.9e-12,
-                            -1.9e-12, 1e-11, -1e-11,  1e-9,    -1e-9};
+  const double offsets[] = {0,        1e-16,  -1e-16,  3e-16,    -3e-16, 1e-15,  -1e-15,
+                            1e-14,    -1e-14, 4.5e-13, -4.5e-13, 9e-13,  -9e-13, 1.9e-12,
+                            -1.9e-12, 1e-11,  -1e-11,  1e-9,     -1e-9};
   std::mt19937_64 rng(31);
   std::uniform_real_distribution<double> unit(-1, 1);
   int checked = 0;
@@ -255,8 +255,8 @@ TEST(Chain, LocateTileIsTheExactChainsTileAtTileEdges) {
         const TileKey fast = LocateTile(body, m, lat, lon, level);
         ++checked;
         if (fast != exact && ++mismatches <= 3) {
-          ADD_FAILURE() << m.ToString() << " on " << body.ToString() << " at " << lat << ", "
-                        << lon << " level " << level << ": " << fast.ToString() << " vs exact "
+          ADD_FAILURE() << m.ToString() << " on " << body.ToString() << " at " << lat << ", " << lon
+                        << " level " << level << ": " << fast.ToString() << " vs exact "
                         << exact.ToString();
         }
       };

@@ -27,8 +27,9 @@ struct SinCos2 {
 // chain. Exact at 0.
 inline SinCos2 SinCosReduced(Double2 x) {
   const Double2 z = x * x, z2 = z * z, z4 = z2 * z2;
-  const Double2 ps = (-1.0 / 6 + z * (1.0 / 120)) + z2 * (-1.0 / 5040 + z * (1.0 / 362880)) +
-                     z4 * ((-1.0 / 39916800 + z * (1.0 / 6227020800)) + z2 * (-1.0 / 1307674368000));
+  const Double2 ps =
+      (-1.0 / 6 + z * (1.0 / 120)) + z2 * (-1.0 / 5040 + z * (1.0 / 362880)) +
+      z4 * ((-1.0 / 39916800 + z * (1.0 / 6227020800)) + z2 * (-1.0 / 1307674368000));
   const Double2 pc =
       (1.0 / 24 + z * (-1.0 / 720)) + z2 * (1.0 / 40320 + z * (-1.0 / 3628800)) +
       z4 * ((1.0 / 479001600 + z * (-1.0 / 87178291200)) + z2 * (1.0 / 20922789888000));
@@ -60,7 +61,7 @@ inline SinCos2 SinCosDegrees(Double2 x) {
   // q = 2, 3 (mod 4), cos for q = 1, 2 (mod 4).
   // Shifts and negation only: 64-bit lane comparisons would need SSE4.1.
   const Mask2 k = std::bit_cast<Mask2>(shifted);
-  const Mask2 odd = -(k & 1);                // all ones where q is odd
+  const Mask2 odd = -(k & 1);                          // all ones where q is odd
   const Mask2 sin_sign = (k << 62) & INT64_MIN;        // bit 1 of q
   const Mask2 cos_sign = ((k + 1) << 62) & INT64_MIN;  // bit 1 of q + 1
   return {std::bit_cast<Double2>(std::bit_cast<Mask2>(Blend(odd, c, s)) ^ sin_sign),

@@ -97,7 +97,8 @@ std::string ValidationError(Face face, int level, std::uint64_t x, std::uint64_t
 }
 
 inline void CheckLevel(int level) {
-  if (level < 0 || level > kMaxLevel) [[unlikely]] ThrowBadLevel(level);
+  if (level < 0 || level > kMaxLevel) [[unlikely]]
+    ThrowBadLevel(level);
 }
 
 [[noreturn]] void ThrowBadLatLon(double lat, double lon) {
@@ -112,7 +113,8 @@ inline void CheckLevel(int level) {
 
 // lat in [-90, 90] (not NaN), lon finite; the message names the first bad one.
 inline void CheckLatLon(double lat, double lon) {
-  if (!(lat >= -90.0 && lat <= 90.0) || !std::isfinite(lon)) [[unlikely]] ThrowBadLatLon(lat, lon);
+  if (!(lat >= -90.0 && lat <= 90.0) || !std::isfinite(lon)) [[unlikely]]
+    ThrowBadLatLon(lat, lon);
 }
 
 // Integer vectors on the surface of the cube [-n, n]^3.
@@ -190,7 +192,9 @@ std::uint64_t TileKey::id() const {
     pos = (pos << 8) | kHilbert.xy_to_pos[orientation + cell];
     orientation = kHilbert.xy_to_orientation[orientation + cell];
   };
-  switch (chunks) {  // the steps from the top, unrolled (constant shifts, no counter)
+  // The steps from the top, unrolled (constant shifts, no loop counter).
+  // clang-format off
+  switch (chunks) {
     case 8: step(7); [[fallthrough]];
     case 7: step(6); [[fallthrough]];
     case 6: step(5); [[fallthrough]];
@@ -201,6 +205,7 @@ std::uint64_t TileKey::id() const {
     case 1: step(0); break;
     default: break;  // level 0
   }
+  // clang-format on
   pos >>= 2 * pad;
   return (static_cast<std::uint64_t>(face()) << (2 * kMaxLevel + 1)) |
          (pos << (2 * (kMaxLevel - level) + 1)) | LowestBitForLevel(level);
@@ -391,9 +396,14 @@ inline UV<double> ForwardExact(const Mapping::Constants& k, double u, double v) 
 // function of mapping_impl.h that Forward applies to u and to v.
 template <MappingMethod M>
 inline double ForwardExact1(const detail::Consts<double>& k, double w) {
-  if constexpr (M == MappingMethod::kTangent) return detail::TangentForward(w, k);
-  if constexpr (M == MappingMethod::kLogistic) return detail::LogisticForward(w, k);
-  if constexpr (M == MappingMethod::kTanh) return detail::TanhForward(w, k);
+  if constexpr (M == MappingMethod::kTangent) {
+    return detail::TangentForward(w, k);
+  } else if constexpr (M == MappingMethod::kLogistic) {
+    return detail::LogisticForward(w, k);
+  } else {
+    static_assert(M == MappingMethod::kTanh);
+    return detail::TanhForward(w, k);
+  }
 }
 
 // The methods whose forward mapping LocateTile evaluates with fast_sigmoid.h.
@@ -506,7 +516,6 @@ TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double 
 PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, double lon,
                           int level, const TileLayout& layout) {
   CheckLatLon(lat, lon);
-  CheckLevel(level);
   if (layout.tile_size < 1) {
     throw std::invalid_argument("tile size " + std::to_string(layout.tile_size) +
                                 " must be at least 1");
@@ -515,12 +524,10 @@ PixelLocation LocatePixel(const Body& body, const Mapping& mapping, double lat, 
     throw std::invalid_argument("border " + std::to_string(layout.border) +
                                 " must not be negative");
   }
-  const FaceUV<double> a = detail::WithMethod(mapping.method(), [&](auto method) {
-    const FaceUV<double> s = GeodeticToFaceUV(body, lat, lon);
-    const UV<double> f = ForwardExact<decltype(method)::value>(mapping.constants(), s.u, s.v);
-    return FaceUV<double>{s.face, f.u, f.v};
-  });
-  const TileKey tile = FaceUVToTileUnchecked(a.face, a.u, a.v, level);
+  CheckLevel(level);
+  const FaceUV<double> s = GeodeticToFaceUV(body, lat, lon);
+  const UV<double> a = mapping.Forward(s.u, s.v);
+  const TileKey tile = FaceUVToTileUnchecked(s.face, a.u, a.v, level);
   const double n = static_cast<double>(tile.tiles_per_side());
   const double size = layout.tile_size;
   return {tile, (UToS(a.u) * n - tile.x()) * size + layout.border,

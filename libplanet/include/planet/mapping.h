@@ -116,8 +116,8 @@ class Mapping {
 
   /// Precomputed functions of the parameter, used by the implementations.
   struct Constants {
-    double c = 0;   ///< the parameter
-    double k1 = 0;  ///< method-specific, see mapping.cc
+    double c = 0;           ///< the parameter
+    double k1 = 0;          ///< method-specific, see mapping.cc
     double inverse_k1 = 0;  ///< 1 / k1 (0 where k1 is 0), for LocateTile's fast paths
   };
   const Constants& constants() const { return constants_; }

@@ -151,9 +151,9 @@ class TileKey {
   // a returned key through memory (two 32-bit stores, one 64-bit load: a
   // store-forwarding stall on every return).
   constexpr TileKey(Unchecked, Face face, int level, std::uint32_t x, std::uint32_t y)
-      : xy_(std::bit_cast<std::array<std::uint32_t, 2>>(
-            std::endian::native == std::endian::little ? x | std::uint64_t{y} << 32
-                                                       : y | std::uint64_t{x} << 32)),
+      : xy_(std::bit_cast<std::array<std::uint32_t, 2>>(std::endian::native == std::endian::little
+                                                            ? x | std::uint64_t{y} << 32
+                                                            : y | std::uint64_t{x} << 32)),
         face_level_(static_cast<std::uint32_t>(face) | static_cast<std::uint32_t>(level) << 8) {}
   friend struct detail::TileKeyFactory;
   std::optional<TileKey> Step(int dx, int dy) const;
@@ -182,9 +182,13 @@ LatLon FaceUVToLatLon(const Body& body, const Mapping& mapping, const FaceUV<dou
 /// std::invalid_argument for a level outside 0..kMaxLevel.
 TileKey FaceUVToTile(const FaceUV<double>& adjusted, int level);
 
-/// Steps 1 -> 7: the tile at `level` that holds geodetic (lat, lon) degrees.
-/// Throws std::invalid_argument for lat outside [-90, 90], non-finite input
-/// or a level outside 0..kMaxLevel. No heap, no GeographicLib.
+/// Steps 1 -> 7: the tile at `level` that holds geodetic (lat, lon) degrees:
+/// always exactly FaceUVToTile(LatLonToFaceUV(body, mapping, lat, lon),
+/// level), computed faster (no heap, no GeographicLib; tangent, logistic
+/// and tanh use approximations with proven error bounds, and their exact
+/// mapping within 2^-40 of a tile edge). Throws
+/// std::invalid_argument for lat outside [-90, 90], non-finite input or a
+/// level outside 0..kMaxLevel.
 TileKey LocateTile(const Body& body, const Mapping& mapping, double lat, double lon, int level);
 
 /// Layout of a stored tile image (coords.h, step 8).
