@@ -5,20 +5,22 @@
 // the sigmoids whose forward mapping calls libm's atan or tanh (tangent,
 // logistic, tanh) it evaluates u', v' with FastAtan / FastTanh below, whose
 // results are within kFastForwardTolerance of what the exact mapping
-// (mapping_impl.h, as LatLonToFaceUV computes it) gives, and keeps the tile
-// only where u' - tol and u' + tol (v' likewise) fall in the same tile. The
-// tile index is a monotonic function of u' (every floating-point step of
-// FaceUVToTile is), so the exact u', which lies between them, falls in that
-// tile too; elsewhere (a fraction 2^L tol of the places) it recomputes
+// (mapping_impl.h, as LatLonToFaceUV computes it) gives, and keeps a
+// coordinate's tile index only where u' - tol and u' + tol (v' likewise)
+// have the same index. The index is a monotonic function of u' (every
+// floating-point step of FaceUVToTile is), so the exact u', which lies
+// between them, has that index too; elsewhere (a fraction 2^L tol of the
+// places, and places exactly on tile edges) that coordinate is recomputed
 // exactly. The tile is therefore always the exact path's.
 //
 // The error budget, relative, u = 2^-53 (the unit roundoff):
 //   FastAtan  <= 2.1e-15 (truncation 3.9e-16 + rounding, see below)
 //   FastTanh  <= 1.7e-15 (truncation 1.3e-17 + rounding, with the table's
 //                         std::tanh values within 2 ulp)
-//   the exact path's own rounding: libm atan (1 ulp) or the Tanh of
-//   mapping_impl.h (<= 15 u), the division by k1 and the product c w
-//   (common to both paths) add at most ~2e-15.
+//   the exact path's own rounding (libm's atan within 1 ulp, or the Tanh of
+//   mapping_impl.h within 15u) and its division by k1 against the product
+//   with 1/k1 here (3u): at most 2.1e-15 more; c w is the same product in
+//   both paths.
 // |u'| <= 1, so |fast u' - exact u'| < 5e-15, against a tolerance of
 // 2^-40 = 9.1e-13: a factor of 180 to spare.
 #pragma once
