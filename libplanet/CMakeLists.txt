@@ -12,6 +12,7 @@ add_library(planet
   src/tile_codec.cc
   src/store.cc
   src/pyramid.cc
+  src/pyramid_partition.cc
   src/pyramid_sample.cc
   src/tile_cache.cc
 )

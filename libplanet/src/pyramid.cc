@@ -26,6 +26,7 @@
 #include <unordered_map>
 
 #include "planet/image_io.h"
+#include "pyramid_build.h"
 #include "pyramid_sample.h"
 #include "srgb.h"
 
@@ -35,7 +36,6 @@ namespace {
 namespace fs = std::filesystem;
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr double kPi = 3.14159265358979323846;
-constexpr const char* kBuildOptionsName = "build.json";
 
 using Clock = std::chrono::steady_clock;
 
@@ -73,69 +73,6 @@ struct PhaseClock {
     ns += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - since).count();
   }
   double seconds() const { return static_cast<double>(ns.load()) * 1e-9; }
-};
-
-// The interiors of one level: `count` slots of `floats` each, in memory or,
-// past the budget, in an unlinked temporary file (so that nothing is left
-// behind however the process ends).
-class InteriorStore {
- public:
-  InteriorStore(std::size_t count, std::size_t floats, std::size_t budget, const fs::path& dir)
-      : floats_(floats) {
-    const std::size_t bytes = count * floats * sizeof(float);
-    if (bytes <= budget) {
-      memory_.assign(count * floats, kNaN);
-      return;
-    }
-    const std::string path = (dir / ("interiors.tmp-" + std::to_string(getpid()))).string();
-    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
-    if (fd_ < 0) throw std::runtime_error("cannot create temporary file '" + path + "'");
-    ::unlink(path.c_str());
-  }
-  ~InteriorStore() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  InteriorStore(const InteriorStore&) = delete;
-  InteriorStore& operator=(const InteriorStore&) = delete;
-
-  void Write(std::size_t slot, const float* data) {
-    if (fd_ < 0) {
-      std::memcpy(memory_.data() + slot * floats_, data, floats_ * sizeof(float));
-      return;
-    }
-    const std::size_t n = floats_ * sizeof(float);
-    const auto* p = reinterpret_cast<const char*>(data);
-    for (std::size_t done = 0; done < n;) {
-      const ssize_t w = ::pwrite(fd_, p + done, n - done, static_cast<off_t>(slot * n + done));
-      if (w <= 0) throw std::runtime_error("cannot write the temporary interior file (disk full?)");
-      done += static_cast<std::size_t>(w);
-    }
-  }
-  /// The floats of `slot`: a view into memory, or read into `buffer`.
-  const float* View(std::size_t slot, std::vector<float>& buffer) const {
-    if (fd_ < 0) return memory_.data() + slot * floats_;
-    buffer.resize(floats_);
-    Read(slot, buffer.data());
-    return buffer.data();
-  }
-  void Read(std::size_t slot, float* data) const {
-    if (fd_ < 0) {
-      std::memcpy(data, memory_.data() + slot * floats_, floats_ * sizeof(float));
-      return;
-    }
-    const std::size_t n = floats_ * sizeof(float);
-    auto* p = reinterpret_cast<char*>(data);
-    for (std::size_t done = 0; done < n;) {
-      const ssize_t r = ::pread(fd_, p + done, n - done, static_cast<off_t>(slot * n + done));
-      if (r <= 0) throw std::runtime_error("cannot read the temporary interior file");
-      done += static_cast<std::size_t>(r);
-    }
-  }
-
- private:
-  std::size_t floats_;
-  std::vector<float> memory_;
-  int fd_ = -1;
 };
 
 // Index of `key` in the sorted `tiles`, or -1.
@@ -198,19 +135,72 @@ std::string Crc32OfFile(const std::string& path, std::uint64_t* size) {
   return hex;
 }
 
-std::string ReadText(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
 using detail::LinearToSrgb;
 using detail::SrgbToLinear;
 
 bool SameBits(float a, float b) { return (a != a && b != b) || a == b; }
 
 }  // namespace
+
+// ---------------------------------------------------------------------------
+// Interiors of one level.
+
+namespace detail {
+
+InteriorStore::InteriorStore(std::size_t count, std::size_t floats, std::size_t budget,
+                             const fs::path& dir)
+    : floats_(floats) {
+  const std::size_t bytes = count * floats * sizeof(float);
+  if (bytes <= budget) {
+    memory_.assign(count * floats, kNaN);
+    return;
+  }
+  const std::string path = (dir / ("interiors.tmp-" + std::to_string(getpid()))).string();
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
+  if (fd_ < 0) throw std::runtime_error("cannot create temporary file '" + path + "'");
+  ::unlink(path.c_str());
+}
+
+InteriorStore::~InteriorStore() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void InteriorStore::Write(std::size_t slot, const float* data) {
+  if (fd_ < 0) {
+    std::memcpy(memory_.data() + slot * floats_, data, floats_ * sizeof(float));
+    return;
+  }
+  const std::size_t n = floats_ * sizeof(float);
+  const auto* p = reinterpret_cast<const char*>(data);
+  for (std::size_t done = 0; done < n;) {
+    const ssize_t w = ::pwrite(fd_, p + done, n - done, static_cast<off_t>(slot * n + done));
+    if (w <= 0) throw std::runtime_error("cannot write the temporary interior file (disk full?)");
+    done += static_cast<std::size_t>(w);
+  }
+}
+
+const float* InteriorStore::View(std::size_t slot, std::vector<float>& buffer) const {
+  if (fd_ < 0) return memory_.data() + slot * floats_;
+  buffer.resize(floats_);
+  Read(slot, buffer.data());
+  return buffer.data();
+}
+
+void InteriorStore::Read(std::size_t slot, float* data) const {
+  if (fd_ < 0) {
+    std::memcpy(data, memory_.data() + slot * floats_, floats_ * sizeof(float));
+    return;
+  }
+  const std::size_t n = floats_ * sizeof(float);
+  auto* p = reinterpret_cast<char*>(data);
+  for (std::size_t done = 0; done < n;) {
+    const ssize_t r = ::pread(fd_, p + done, n - done, static_cast<off_t>(slot * n + done));
+    if (r <= 0) throw std::runtime_error("cannot read the temporary interior file");
+    done += static_cast<std::size_t>(r);
+  }
+}
+
+}  // namespace detail
 
 // ---------------------------------------------------------------------------
 // Geometry of the pyramid.
@@ -348,17 +338,31 @@ void PyramidBuildOptions::Validate() const {
   if (threads < 0) throw std::invalid_argument("-j must be at least 1 (0: all cores)");
   if (force && resume) throw std::invalid_argument("give --force or --resume, not both");
   if (output.empty()) throw std::invalid_argument("no output path");
+  if (partition) {
+    if (partition->count < 1 || partition->count > PyramidPartition::kMaxPartitions) {
+      throw std::invalid_argument("--partition: the count must lie in [1, " +
+                                  std::to_string(PyramidPartition::kMaxPartitions) + "], got " +
+                                  std::to_string(partition->count));
+    }
+    if (partition->index < 1 || partition->index > partition->count) {
+      throw std::invalid_argument("--partition: the index must lie in [1, " +
+                                  std::to_string(partition->count) + "], got " +
+                                  std::to_string(partition->index));
+    }
+  }
 }
 
 std::string StagingPath(const std::string& output) { return output + ".partial"; }
 
+std::string PartitionsPath(const std::string& output) { return output + ".partitions"; }
+
 // ---------------------------------------------------------------------------
 // The build.
 
-BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Mapping& mapping,
-                         const PyramidBuildOptions& o) {
-  const auto start = Clock::now();
-  o.Validate();
+namespace detail {
+
+BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapping& mapping,
+                        const PyramidBuildOptions& o) {
   const RasterSpec& spec = source.spec();
   if (!o.imagery && spec.channels != 1) {
     throw InputError("'" + spec.path + "' has " + std::to_string(spec.channels) +
@@ -367,37 +371,38 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   if (o.imagery && !spec.imagery) {
     throw InputError("'" + spec.path + "' is not 8-bit imagery");
   }
-  const TileFormat format = o.tile_format();
-  const int n = format.layout.tile_size, b = format.layout.border, size = format.stored_size();
-  const int channels = o.imagery ? spec.channels : 1;
-  const bool alpha = o.imagery && spec.has_alpha();
+  BuildSetup setup;
+  setup.format = o.tile_format();
+  const int n = setup.format.layout.tile_size, b = setup.format.layout.border;
+  setup.channels = o.imagery ? spec.channels : 1;
+  setup.alpha = o.imagery && spec.has_alpha();
 
-  BuildResult result;
   const GeoReference& geo = spec.geo;
   Extent extent{geo.west, geo.north - spec.height * geo.lat_step,
                 geo.west + spec.width * geo.lon_step, geo.north};
   const bool global =
       geo.PeriodColumns(spec.width) > 0 && extent.north >= 90 - 1e-9 && extent.south <= -90 + 1e-9;
-  result.chosen_level = !o.max_level;
+  setup.chosen_level = !o.max_level;
   const int max_level = o.max_level ? *o.max_level : ChooseMaxLevel(geo, mapping, n);
-  const std::vector<std::vector<TileKey>> tiles =
-      PyramidTiles(body, mapping, extent, global, max_level);
+  setup.max_level = max_level;
+  setup.tiles = PyramidTiles(body, mapping, extent, global, max_level);
 
-  PyramidManifest& m = result.manifest;
+  PyramidManifest& m = setup.manifest;
   m.body = body.ToString();
   m.mapping = mapping.info().name;
   if (mapping.info().has_param) m.mapping_param = mapping.param();
-  m.format = format;
+  m.format = setup.format;
   m.min_level = 0;
   m.max_level = max_level;
   m.kind = o.imagery ? "imagery" : "elevation";
   m.srgb = o.imagery && spec.srgb;
+  m.value_min = m.value_max = std::numeric_limits<double>::quiet_NaN();
   m.west = extent.west;
   m.south = extent.south;
   m.east = extent.east;
   m.north = extent.north;
   m.global = global;
-  for (int l = 0; l <= max_level; ++l) m.levels.push_back({l, tiles[l].size()});
+  for (int l = 0; l <= max_level; ++l) m.levels.push_back({l, setup.tiles[l].size()});
   const std::string input_path = o.input_path.empty() ? spec.path : o.input_path;
   m.input_name = fs::path(input_path).filename().string();
   m.input_crc32 = Crc32OfFile(input_path, &m.input_size);
@@ -415,12 +420,323 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
     bo["tile_size"] = n;
     bo["border"] = b;
     bo["max_level"] = max_level;
-    bo["data_type"] = TileDataTypeName(format.type);
-    bo["encoding"] = TileEncodingName(format.encoding);
-    bo["scale"] = format.scale;
-    bo["offset"] = format.offset;
+    bo["data_type"] = TileDataTypeName(setup.format.type);
+    bo["encoding"] = TileEncodingName(setup.format.encoding);
+    bo["scale"] = setup.format.scale;
+    bo["offset"] = setup.format.offset;
     m.build_options = bo.dump();
   }
+  return setup;
+}
+
+int WorkerThreads(int threads) {
+  return threads > 0 ? threads
+                     : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+}
+
+std::string ReadTextFile(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+void WriteSharedFile(const fs::path& path, const std::string& text) {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "host");
+  const fs::path tmp = path.string() + ".tmp-" + host + "-" + std::to_string(getpid());
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out.write(text.data(), static_cast<std::streamsize>(text.size()));
+    out.close();
+    if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw std::runtime_error("cannot write '" + path.string() + "'");
+  }
+}
+
+struct LevelLoop::Clocks {
+  PhaseClock resample, mip, borders, encode, write;
+};
+
+LevelLoop::LevelLoop(LevelContext context, std::uint64_t to_resample, std::uint64_t to_store)
+    : c_(std::move(context)), clocks_(std::make_shared<Clocks>()) {
+  progress_.to_resample = to_resample;
+  progress_.total = to_store;
+}
+
+BuildTimings LevelLoop::timings() const {
+  return {clocks_->resample.seconds(), clocks_->mip.seconds(), clocks_->borders.seconds(),
+          clocks_->encode.seconds(), clocks_->write.seconds(), 0};
+}
+
+std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& levels,
+                                              const std::vector<TileKey>* finer_keys,
+                                              std::unique_ptr<InteriorStore> finer) {
+  const TileFormat& format = c_.format;
+  const int n = format.layout.tile_size, b = format.layout.border, size = format.stored_size();
+  const int channels = c_.channels;
+  const bool alpha = c_.alpha;
+  const bool imagery = format.type == TileDataType::kRgba8;
+  const int threads = std::max(1, c_.threads);
+  TileWriter& writer = *c_.writer;
+  Clocks& clk = *clocks_;
+  std::mutex progress_mutex;
+  std::atomic<std::uint64_t> written{0}, skipped{0};
+  const std::size_t interior_floats = static_cast<std::size_t>(n) * n * channels;
+  // float32 tiles store interiors losslessly: a resume reads them back
+  // instead of resampling them again.
+  const bool lossless = format.type == TileDataType::kFloat32;
+  auto report = [&](bool resampled) {
+    if (!c_.progress) return;
+    std::lock_guard lock(progress_mutex);
+    if (resampled) {
+      ++progress_.resampled;
+    } else {
+      ++progress_.done;
+      progress_.skipped = skipped_ + skipped;
+    }
+    c_.progress(progress_);
+  };
+
+  // Per-worker scratch, reused (first touches of fresh memory are slow).
+  struct Scratch {
+    std::vector<float> interior, child, tile, edges, fallback;
+    // Neighbour interiors of the tile in hand (at most 8), buffers reused.
+    struct Neighbour {
+      std::size_t slot = 0;
+      const float* data = nullptr;
+      std::vector<float> buffer;
+    };
+    std::array<Neighbour, 9> neighbours;
+    int neighbour_count = 0;
+  };
+  const EdgeLayout edge_layout{n, b, channels};
+  std::vector<Scratch> scratch(threads);
+  for (Scratch& s : scratch) {
+    s.interior.resize(interior_floats);
+    s.child.resize(interior_floats);
+    s.tile.resize(format.stored_size() * static_cast<std::size_t>(size) * channels);
+    s.edges.resize(edge_layout.floats());
+  }
+
+  for (const LevelWork& work : levels) {
+    const std::vector<TileKey>& keys = *work.keys;
+    const bool resampling = !finer;
+    auto current =
+        std::make_unique<InteriorStore>(keys.size(), interior_floats, c_.memory_budget, c_.temp_dir);
+    // Edge strips of the same interiors: what pass 2 reads of neighbours.
+    auto edges = std::make_unique<InteriorStore>(keys.size(), edge_layout.floats(),
+                                                 c_.memory_budget, c_.temp_dir);
+    auto store_interior = [&](std::size_t k, Scratch& s) {
+      current->Write(k, s.interior.data());
+      edge_layout.Pack(s.interior.data(), s.edges.data());
+      edges->Write(k, s.edges.data());
+    };
+    // Tiles a resume must write again although the staging area has them.
+    std::vector<char> rewrite(keys.size(), 0);
+    // Pass 1: interiors.
+    ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
+      Scratch& s = scratch[w];
+      const TileKey& key = keys[k];
+      if (resampling && lossless && writer.Has(key)) {
+        // A resume: a complete float32 tile holds its interior exactly.
+        const auto bytes = writer.ReadStaged(key);
+        try {
+          if (bytes) {
+            const TileImage img = DecodeTile(format, *bytes, "staged tile " + key.ToString());
+            for (int j = 0; j < n; ++j) {
+              std::memcpy(&s.interior[j * static_cast<std::size_t>(n)],
+                          &img.values[(j + b) * static_cast<std::size_t>(size) + b],
+                          sizeof(float) * n);
+            }
+            store_interior(k, s);
+            report(true);
+            return;
+          }
+        } catch (const InputError&) {
+        }
+        rewrite[k] = 1;  // unreadable: resample and write it again
+      }
+      if (resampling) {
+        const auto t0 = Clock::now();
+        const double step = 1.0 / (static_cast<double>(n) * key.tiles_per_side());
+        const FaceGrid grid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
+        ResampleOptions ro = c_.resample;
+        ro.threads = 1;
+        Resample(*c_.source, *c_.body, *c_.mapping, grid, ro, s.interior.data());
+        clk.resample.Add(t0);
+        report(true);
+      } else {
+        const auto t0 = Clock::now();
+        std::fill(s.interior.begin(), s.interior.end(), kNaN);
+        for (const TileKey& c : key.children()) {
+          const std::ptrdiff_t ci = IndexOf(*finer_keys, c);
+          if (ci < 0) continue;
+          finer->Read(static_cast<std::size_t>(ci), s.child.data());
+          const int ox = static_cast<int>(c.x() - 2 * key.x()) * (n / 2);
+          const int oy = static_cast<int>(c.y() - 2 * key.y()) * (n / 2);
+          for (int j = 0; j < n / 2; ++j) {
+            for (int i = 0; i < n / 2; ++i) {
+              float* out = &s.interior[((oy + j) * static_cast<std::size_t>(n) + ox + i) * channels];
+              float sum[4] = {0, 0, 0, 0};
+              float alpha_sum = 0;
+              int count = 0;
+              for (int dy = 0; dy < 2; ++dy) {
+                for (int dx = 0; dx < 2; ++dx) {
+                  const float* p =
+                      &s.child[((2 * j + dy) * static_cast<std::size_t>(n) + 2 * i + dx) * channels];
+                  if (p[0] != p[0]) continue;
+                  ++count;
+                  if (alpha) {
+                    const float a = p[channels - 1];
+                    for (int ch = 0; ch < channels - 1; ++ch) sum[ch] += p[ch] * a;
+                    alpha_sum += a;
+                  } else {
+                    for (int ch = 0; ch < channels; ++ch) sum[ch] += p[ch];
+                  }
+                }
+              }
+              if (count == 0) continue;  // stays NaN
+              if (alpha) {
+                for (int ch = 0; ch < channels - 1; ++ch) {
+                  out[ch] = alpha_sum > 0 ? sum[ch] / alpha_sum : 0.0f;
+                }
+                out[channels - 1] = alpha_sum / count;
+              } else {
+                for (int ch = 0; ch < channels; ++ch) out[ch] = sum[ch] / count;
+              }
+            }
+          }
+        }
+        clk.mip.Add(t0);
+      }
+      store_interior(k, s);
+    });
+    finer.reset();
+    // Pass 2: borders, encoding, writing.
+    std::vector<TileValueRange> level_ranges(keys.size());
+    ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
+      if (!work.stores(k)) return;
+      Scratch& s = scratch[w];
+      const TileKey& key = keys[k];
+      auto t0 = Clock::now();
+      std::fill(s.tile.begin(), s.tile.end(), kNaN);
+      current->Read(k, s.interior.data());
+      for (int j = 0; j < n; ++j) {
+        std::memcpy(&s.tile[((j + b) * static_cast<std::size_t>(size) + b) * channels],
+                    &s.interior[j * static_cast<std::size_t>(n) * channels],
+                    sizeof(float) * n * channels);
+      }
+      s.neighbour_count = 0;
+      TileKey last_key = key;
+      const float* last = nullptr;
+      std::size_t last_slot = 0;
+      for (int j = 0; j < size; ++j) {
+        const bool inner_row = j >= b && j < n + b;
+        for (int i = 0; i < size; i = (inner_row && i == b - 1) ? n + b : i + 1) {
+          const BorderSource src = BorderSourcePixel(key, format.layout, i, j);
+          if (!(src.source == last_key) || !last) {
+            last_key = src.source;
+            last = nullptr;
+            const std::ptrdiff_t si = IndexOf(keys, src.source);
+            if (si >= 0) {
+              const auto slot = static_cast<std::size_t>(si);
+              int found = 0;
+              while (found < s.neighbour_count && s.neighbours[found].slot != slot) ++found;
+              if (found == s.neighbour_count) {
+                Scratch::Neighbour& nb = s.neighbours[s.neighbour_count++];
+                nb.slot = slot;
+                nb.data = edges->View(slot, nb.buffer);
+              }
+              last = s.neighbours[found].data;
+              last_slot = slot;
+            }
+          }
+          if (!last) continue;  // no such tile: no data
+          const float* from = edge_layout.Pixel(last, src.x, src.y);
+          if (!from) {  // not on an edge strip (BorderSourcePixel says it never is)
+            from = current->View(last_slot, s.fallback) +
+                   (src.y * static_cast<std::size_t>(n) + src.x) * channels;
+          }
+          std::memcpy(&s.tile[(j * static_cast<std::size_t>(size) + i) * channels], from,
+                      sizeof(float) * channels);
+        }
+      }
+      clk.borders.Add(t0);
+      t0 = Clock::now();
+      if (!rewrite[k] && writer.Has(key)) {
+        if (!imagery) level_ranges[k] = ElevationTileRange(format, s.tile);
+        clk.encode.Add(t0);
+        ++skipped;
+      } else {
+        EncodedTile enc;
+        if (imagery) {
+          const std::vector<std::uint8_t> rgba = EncodeRgba8(s.tile, channels, c_.srgb);
+          enc = EncodeImageryTile(format, rgba);
+        } else {
+          enc = EncodeElevationTile(format, s.tile);
+        }
+        level_ranges[k] = enc.range;
+        clk.encode.Add(t0);
+        t0 = Clock::now();
+        writer.Put(key, enc);
+        clk.write.Add(t0);
+        ++written;
+      }
+      report(false);
+    });
+    const auto t0 = Clock::now();
+    writer.Flush();
+    clk.write.Add(t0);
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+      if (work.stores(k)) ranges_.emplace_back(keys[k], level_ranges[k]);
+    }
+    finer = std::move(current);
+    finer_keys = &keys;
+  }
+  written_ += written;
+  skipped_ += skipped;
+  return finer;
+}
+
+double FinishPyramid(PyramidManifest& m, TileWriter& writer,
+                     const std::vector<std::pair<TileKey, TileValueRange>>& ranges,
+                     const fs::path& staging, const std::string& output) {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const auto& [key, r] : ranges) {
+    if (r.min == r.min) {
+      lo = std::min(lo, static_cast<double>(r.min));
+      hi = std::max(hi, static_cast<double>(r.max));
+    }
+  }
+  m.value_min = lo <= hi ? lo : std::numeric_limits<double>::quiet_NaN();
+  m.value_max = lo <= hi ? hi : std::numeric_limits<double>::quiet_NaN();
+  const auto t0 = Clock::now();
+  fs::remove(staging / kBuildOptionsName);
+  writer.Finish(m, ranges, output);
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+}  // namespace detail
+
+BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Mapping& mapping,
+                         const PyramidBuildOptions& o) {
+  const auto start = Clock::now();
+  o.Validate();
+  detail::BuildSetup setup = detail::PrepareBuild(source, body, mapping, o);
+  if (o.partition) return detail::BuildPartition(source, body, mapping, o, std::move(setup), start);
+
+  BuildResult result;
+  result.chosen_level = setup.chosen_level;
+  result.manifest = setup.manifest;
+  PyramidManifest& m = result.manifest;
+  const std::vector<std::vector<TileKey>>& tiles = setup.tiles;
+  const int max_level = setup.max_level;
 
   // Where the build goes: refuse to overwrite by accident, and resume only
   // a build of the same input and options.
@@ -454,7 +770,7 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   }
   if (staging_exists) {
     if (o.resume) {
-      const std::string saved = ReadText(staging / kBuildOptionsName);
+      const std::string saved = detail::ReadTextFile(staging / detail::kBuildOptionsName);
       bool same = false;
       try {
         same = nlohmann::json::parse(saved) == nlohmann::json::parse(m.build_options);
@@ -474,262 +790,51 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
                                   "': add --resume to finish it or --force to start over");
     }
   }
+  if (o.force) fs::remove_all(PartitionsPath(o.output));
   const bool created_staging = !fs::exists(staging);
-  auto writer = TileWriter::Create(o.store, format, staging.string(), o.resume);
+  auto writer = TileWriter::Create(o.store, setup.format, staging.string(), o.resume);
   {
     const std::string& text = m.build_options;
-    WriteFileAtomically((staging / kBuildOptionsName).string(),
+    WriteFileAtomically((staging / detail::kBuildOptionsName).string(),
                         std::span<const std::uint8_t>(
                             reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
   }
 
-  const int threads =
-      o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  PhaseClock t_resample, t_mip, t_borders, t_encode, t_write;
-  BuildProgress progress;
-  progress.total = m.total_tiles();
-  progress.to_resample = tiles[max_level].size();
-  std::mutex progress_mutex;
-  std::vector<std::pair<TileKey, TileValueRange>> ranges;
-  ranges.reserve(progress.total);
-  std::atomic<std::uint64_t> written{0}, skipped{0};
-  const std::size_t interior_floats = static_cast<std::size_t>(n) * n * channels;
-  // float32 tiles store interiors losslessly: a resume reads them back
-  // instead of resampling them again.
-  const bool lossless = format.type == TileDataType::kFloat32;
-
-  // Per-worker scratch, reused (first touches of fresh memory are slow).
-  struct Scratch {
-    std::vector<float> interior, child, tile, edges, fallback;
-    // Neighbour interiors of the tile in hand (at most 8), buffers reused.
-    struct Neighbour {
-      std::size_t slot = 0;
-      const float* data = nullptr;
-      std::vector<float> buffer;
-    };
-    std::array<Neighbour, 9> neighbours;
-    int neighbour_count = 0;
-  };
-  const EdgeLayout edge_layout{n, b, channels};
-  std::vector<Scratch> scratch(threads);
-  for (Scratch& s : scratch) {
-    s.interior.resize(interior_floats);
-    s.child.resize(interior_floats);
-    s.tile.resize(format.stored_size() * static_cast<std::size_t>(size) * channels);
-    s.edges.resize(edge_layout.floats());
-  }
-
+  detail::LevelContext context;
+  context.source = &source;
+  context.body = &body;
+  context.mapping = &mapping;
+  context.resample = o.resample;
+  context.format = setup.format;
+  context.channels = setup.channels;
+  context.alpha = setup.alpha;
+  context.srgb = m.srgb;
+  context.writer = writer.get();
+  context.threads = detail::WorkerThreads(o.threads);
+  context.memory_budget = o.memory_budget;
+  context.temp_dir = staging;
+  context.progress = o.progress;
+  detail::LevelLoop loop(std::move(context), tiles[max_level].size(), m.total_tiles());
+  std::vector<detail::LevelWork> levels;
+  for (int level = max_level; level >= 0; --level) levels.push_back({level, &tiles[level], {}});
   try {
-    std::unique_ptr<InteriorStore> finer;  // level + 1
-    for (int level = max_level; level >= 0; --level) {
-      const std::vector<TileKey>& keys = tiles[level];
-      auto current =
-          std::make_unique<InteriorStore>(keys.size(), interior_floats, o.memory_budget, staging);
-      // Edge strips of the same interiors: what pass 2 reads of neighbours.
-      auto edges = std::make_unique<InteriorStore>(keys.size(), edge_layout.floats(),
-                                                   o.memory_budget, staging);
-      auto store_interior = [&](std::size_t k, Scratch& s) {
-        current->Write(k, s.interior.data());
-        edge_layout.Pack(s.interior.data(), s.edges.data());
-        edges->Write(k, s.edges.data());
-      };
-      // Tiles a resume must write again although the staging area has them.
-      std::vector<char> rewrite(keys.size(), 0);
-      // Pass 1: interiors.
-      ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
-        Scratch& s = scratch[w];
-        const TileKey& key = keys[k];
-        if (level == max_level && lossless && writer->Has(key)) {
-          // A resume: a complete float32 tile holds its interior exactly.
-          const auto bytes = writer->ReadStaged(key);
-          try {
-            if (bytes) {
-              const TileImage img = DecodeTile(format, *bytes, "staged tile " + key.ToString());
-              for (int j = 0; j < n; ++j) {
-                std::memcpy(&s.interior[j * static_cast<std::size_t>(n)],
-                            &img.values[(j + b) * static_cast<std::size_t>(size) + b],
-                            sizeof(float) * n);
-              }
-              store_interior(k, s);
-              if (o.progress) {
-                std::lock_guard lock(progress_mutex);
-                ++progress.resampled;
-                o.progress(progress);
-              }
-              return;
-            }
-          } catch (const InputError&) {
-          }
-          rewrite[k] = 1;  // unreadable: resample and write it again
-        }
-        if (level == max_level) {
-          const auto t0 = Clock::now();
-          const double step = 1.0 / (static_cast<double>(n) * key.tiles_per_side());
-          const FaceGrid grid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
-          ResampleOptions ro = o.resample;
-          ro.threads = 1;
-          Resample(source, body, mapping, grid, ro, s.interior.data());
-          t_resample.Add(t0);
-          if (o.progress) {
-            std::lock_guard lock(progress_mutex);
-            ++progress.resampled;
-            o.progress(progress);
-          }
-        } else {
-          const auto t0 = Clock::now();
-          std::fill(s.interior.begin(), s.interior.end(), kNaN);
-          for (const TileKey& c : key.children()) {
-            const std::ptrdiff_t ci = IndexOf(tiles[level + 1], c);
-            if (ci < 0) continue;
-            finer->Read(static_cast<std::size_t>(ci), s.child.data());
-            const int ox = static_cast<int>(c.x() - 2 * key.x()) * (n / 2);
-            const int oy = static_cast<int>(c.y() - 2 * key.y()) * (n / 2);
-            for (int j = 0; j < n / 2; ++j) {
-              for (int i = 0; i < n / 2; ++i) {
-                float* out = &s.interior[((oy + j) * static_cast<std::size_t>(n) + ox + i) * channels];
-                float sum[4] = {0, 0, 0, 0};
-                float alpha_sum = 0;
-                int count = 0;
-                for (int dy = 0; dy < 2; ++dy) {
-                  for (int dx = 0; dx < 2; ++dx) {
-                    const float* p =
-                        &s.child[((2 * j + dy) * static_cast<std::size_t>(n) + 2 * i + dx) * channels];
-                    if (p[0] != p[0]) continue;
-                    ++count;
-                    if (alpha) {
-                      const float a = p[channels - 1];
-                      for (int ch = 0; ch < channels - 1; ++ch) sum[ch] += p[ch] * a;
-                      alpha_sum += a;
-                    } else {
-                      for (int ch = 0; ch < channels; ++ch) sum[ch] += p[ch];
-                    }
-                  }
-                }
-                if (count == 0) continue;  // stays NaN
-                if (alpha) {
-                  for (int ch = 0; ch < channels - 1; ++ch) {
-                    out[ch] = alpha_sum > 0 ? sum[ch] / alpha_sum : 0.0f;
-                  }
-                  out[channels - 1] = alpha_sum / count;
-                } else {
-                  for (int ch = 0; ch < channels; ++ch) out[ch] = sum[ch] / count;
-                }
-              }
-            }
-          }
-          t_mip.Add(t0);
-        }
-        store_interior(k, s);
-      });
-      finer.reset();
-      // Pass 2: borders, encoding, writing.
-      std::vector<TileValueRange> level_ranges(keys.size());
-      ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
-        Scratch& s = scratch[w];
-        const TileKey& key = keys[k];
-        auto t0 = Clock::now();
-        std::fill(s.tile.begin(), s.tile.end(), kNaN);
-        current->Read(k, s.interior.data());
-        for (int j = 0; j < n; ++j) {
-          std::memcpy(&s.tile[((j + b) * static_cast<std::size_t>(size) + b) * channels],
-                      &s.interior[j * static_cast<std::size_t>(n) * channels],
-                      sizeof(float) * n * channels);
-        }
-        s.neighbour_count = 0;
-        TileKey last_key = key;
-        const float* last = nullptr;
-        std::size_t last_slot = 0;
-        for (int j = 0; j < size; ++j) {
-          const bool inner_row = j >= b && j < n + b;
-          for (int i = 0; i < size; i = (inner_row && i == b - 1) ? n + b : i + 1) {
-            const BorderSource src = BorderSourcePixel(key, format.layout, i, j);
-            if (!(src.source == last_key) || !last) {
-              last_key = src.source;
-              last = nullptr;
-              const std::ptrdiff_t si = IndexOf(keys, src.source);
-              if (si >= 0) {
-                const auto slot = static_cast<std::size_t>(si);
-                int found = 0;
-                while (found < s.neighbour_count && s.neighbours[found].slot != slot) ++found;
-                if (found == s.neighbour_count) {
-                  Scratch::Neighbour& nb = s.neighbours[s.neighbour_count++];
-                  nb.slot = slot;
-                  nb.data = edges->View(slot, nb.buffer);
-                }
-                last = s.neighbours[found].data;
-                last_slot = slot;
-              }
-            }
-            if (!last) continue;  // no such tile: no data
-            const float* from = edge_layout.Pixel(last, src.x, src.y);
-            if (!from) {  // not on an edge strip (BorderSourcePixel says it never is)
-              from = current->View(last_slot, s.fallback) +
-                     (src.y * static_cast<std::size_t>(n) + src.x) * channels;
-            }
-            std::memcpy(&s.tile[(j * static_cast<std::size_t>(size) + i) * channels], from,
-                        sizeof(float) * channels);
-          }
-        }
-        t_borders.Add(t0);
-        t0 = Clock::now();
-        if (!rewrite[k] && writer->Has(key)) {
-          if (!o.imagery) level_ranges[k] = ElevationTileRange(format, s.tile);
-          t_encode.Add(t0);
-          ++skipped;
-        } else {
-          EncodedTile enc;
-          if (o.imagery) {
-            const std::vector<std::uint8_t> rgba = EncodeRgba8(s.tile, channels, m.srgb);
-            enc = EncodeImageryTile(format, rgba);
-          } else {
-            enc = EncodeElevationTile(format, s.tile);
-          }
-          level_ranges[k] = enc.range;
-          t_encode.Add(t0);
-          t0 = Clock::now();
-          writer->Put(key, enc);
-          t_write.Add(t0);
-          ++written;
-        }
-        if (o.progress) {
-          std::lock_guard lock(progress_mutex);
-          ++progress.done;
-          progress.skipped = skipped;
-          o.progress(progress);
-        }
-      });
-      const auto t0 = Clock::now();
-      writer->Flush();
-      t_write.Add(t0);
-      for (std::size_t k = 0; k < keys.size(); ++k) ranges.emplace_back(keys[k], level_ranges[k]);
-      finer = std::move(current);
-    }
+    loop.Run(levels, nullptr, nullptr);
   } catch (const InputError&) {
     writer.reset();
     if (created_staging) fs::remove_all(staging);
     throw;
   }
+  const double finish = detail::FinishPyramid(m, *writer, loop.ranges(), staging, o.output);
+  // A resume may have finished what partitions began: their state is spent.
+  fs::remove_all(PartitionsPath(o.output));
 
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const auto& [key, r] : ranges) {
-    if (r.min == r.min) {
-      lo = std::min(lo, static_cast<double>(r.min));
-      hi = std::max(hi, static_cast<double>(r.max));
-    }
-  }
-  m.value_min = lo <= hi ? lo : std::numeric_limits<double>::quiet_NaN();
-  m.value_max = lo <= hi ? hi : std::numeric_limits<double>::quiet_NaN();
-  const auto t0 = Clock::now();
-  fs::remove(staging / kBuildOptionsName);
-  writer->Finish(m, ranges, o.output);
-  t_write.Add(t0);
-
-  result.tiles_written = written;
-  result.tiles_skipped = skipped;
-  result.pixels = m.total_tiles() * static_cast<std::uint64_t>(size) * size;
-  result.timings = {t_resample.seconds(), t_mip.seconds(), t_borders.seconds(),
-                    t_encode.seconds(), t_write.seconds(),
-                    std::chrono::duration<double>(Clock::now() - start).count()};
+  result.tiles_written = loop.written();
+  result.tiles_skipped = loop.skipped();
+  result.pixels = m.total_tiles() * static_cast<std::uint64_t>(setup.format.stored_size()) *
+                  setup.format.stored_size();
+  result.timings = loop.timings();
+  result.timings.write += finish;
+  result.timings.wall = std::chrono::duration<double>(Clock::now() - start).count();
   return result;
 }
 

@@ -319,6 +319,26 @@ class DirectoryWriter final : public TileWriter {
     WriteFileAtomically(p.string(), encoded.bytes);
   }
   void Flush() override {}
+  void Import(const std::string& other_staging) override {
+    const fs::path from_root = fs::path(other_staging) / "tiles";
+    std::error_code ec;
+    if (fs::equivalent(other_staging, staging_, ec) || !fs::is_directory(from_root, ec)) return;
+    std::vector<fs::path> files;
+    for (const auto& e : fs::recursive_directory_iterator(from_root)) {
+      if (e.is_regular_file() && e.path().filename().string().find(".tmp-") == std::string::npos) {
+        files.push_back(e.path());
+      }
+    }
+    for (const fs::path& p : files) {
+      const fs::path to = staging_ / "tiles" / fs::relative(p, from_root);
+      fs::create_directories(to.parent_path());
+      fs::rename(p, to, ec);
+      if (ec) {
+        throw std::runtime_error("cannot move '" + p.string() + "' to '" + to.string() +
+                                 "': " + ec.message());
+      }
+    }
+  }
   void Finish(const PyramidManifest& manifest,
               const std::vector<std::pair<TileKey, TileValueRange>>& ranges,
               const std::string& final_path) override {
@@ -372,6 +392,39 @@ class ArchiveWriter final : public TileWriter {
   void Flush() override {
     std::lock_guard lock(mutex_);
     CommitPending();
+  }
+  void Import(const std::string& other_staging) override {
+    const fs::path other = fs::path(other_staging) / kStagingDbName;
+    std::error_code ec;
+    if (fs::equivalent(other_staging, staging_, ec) || !fs::exists(other)) return;
+    std::lock_guard lock(mutex_);
+    CommitPending();
+    // A parameter binds the path: no quoting of file names in SQL text.
+    {
+      Stmt attach(*db_, "ATTACH DATABASE ? AS other");
+      const std::string path = other.string();
+      sqlite3_bind_text(attach.s, 1, path.c_str(), -1, SQLITE_TRANSIENT);
+      if (sqlite3_step(attach.s) != SQLITE_DONE) {
+        throw std::runtime_error("cannot open staged tiles '" + path + "': " +
+                                 sqlite3_errmsg(db_->db));
+      }
+    }
+    try {
+      db_->Exec(
+          "BEGIN; INSERT OR REPLACE INTO tiles (id, level, data) SELECT id, level, data FROM "
+          "other.tiles; COMMIT");
+    } catch (...) {
+      sqlite3_exec(db_->db, "ROLLBACK", nullptr, nullptr, nullptr);
+      sqlite3_exec(db_->db, "DETACH DATABASE other", nullptr, nullptr, nullptr);
+      throw;
+    }
+    {
+      Stmt st(*db_, "SELECT id FROM other.tiles");
+      while (sqlite3_step(st.s) == SQLITE_ROW) {
+        done_.insert(static_cast<std::uint64_t>(sqlite3_column_int64(st.s, 0)));
+      }
+    }
+    db_->Exec("DETACH DATABASE other");
   }
   void Finish(const PyramidManifest& manifest,
               const std::vector<std::pair<TileKey, TileValueRange>>& ranges,

@@ -97,4 +97,22 @@ std::string FormatDouble17(double x) {
   return buf;
 }
 
+void ProgressLine::operator()(const BuildProgress& p) {
+  const auto now = std::chrono::steady_clock::now();
+  const bool finished = p.done == p.total;
+  if (!finished && now - last_ < std::chrono::milliseconds(100)) return;
+  last_ = now;
+  const double s = std::chrono::duration<double>(now - start_).count();
+  const double rate = s > 0 ? (p.done - p.skipped) / s : 0;
+  const double f = p.fraction();
+  const double eta = f > 0 ? s * (1 - f) / f : 0;
+  std::fprintf(stderr,
+               "\rresampled %llu/%llu, tiles %llu/%llu (%.0f%%)  %.1f tiles/s  ETA %.0f s   ",
+               static_cast<unsigned long long>(p.resampled),
+               static_cast<unsigned long long>(p.to_resample),
+               static_cast<unsigned long long>(p.done), static_cast<unsigned long long>(p.total),
+               100.0 * f, rate, eta);
+  if (finished) std::fprintf(stderr, "\n");
+}
+
 }  // namespace planet::cli

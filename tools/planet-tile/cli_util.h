@@ -7,8 +7,11 @@
 #include <stdexcept>
 #include <string>
 
+#include <chrono>
+
 #include "planet/body.h"
 #include "planet/mapping.h"
+#include "planet/pyramid.h"
 #include "planet/raster.h"
 
 namespace planet::cli {
@@ -29,6 +32,7 @@ void AddQueryCommand(CLI::App& app, Runner& run);
 
 void AddFacesCommand(CLI::App& app, Runner& run);
 void AddBuildCommand(CLI::App& app, Runner& run);
+void AddMergeCommand(CLI::App& app, Runner& run);
 void AddInfoCommand(CLI::App& app, Runner& run);
 void AddVerifyCommand(CLI::App& app, Runner& run);
 void AddSampleCommand(CLI::App& app, Runner& run);
@@ -67,6 +71,17 @@ void AddMappingOptions(CLI::App& cmd, std::string& method, std::optional<double>
 
 /// The Mapping that --method/--param name; UsageError when invalid.
 Mapping MappingFromOptions(const std::string& method, const std::optional<double>& param);
+
+/// A build's progress on one terminal line (stderr): tiles resampled and
+/// done of all, percent, rate and ETA, at most 10 times a second.
+class ProgressLine {
+ public:
+  /// Shows `p` (always when the build is finished).
+  void operator()(const BuildProgress& p);
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_;
+};
 
 /// Parses a whole string as a finite double; nullopt otherwise.
 std::optional<double> ParseDouble(std::string_view text);

@@ -3,8 +3,10 @@
 
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <vector>
 #include <numbers>
 #include <string>
 
@@ -31,36 +33,85 @@ struct BuildOptions {
   int threads = 0;
   int memory_mb = 256;
   bool force = false, resume = false;
+  std::string partition;  ///< "I/N", empty: the whole build
+  bool status = false;
 };
 
-// Tiles resampled and done / total, rate and ETA on one terminal line, at
-// most 10 times a second.
-class ProgressLine {
- public:
-  void operator()(const BuildProgress& p) {
-    const auto now = std::chrono::steady_clock::now();
-    const bool finished = p.done == p.total;
-    if (!finished && now - last_ < std::chrono::milliseconds(100)) return;
-    last_ = now;
-    const double s = std::chrono::duration<double>(now - start_).count();
-    const double rate = s > 0 ? (p.done - p.skipped) / s : 0;
-    const double f = p.fraction();
-    const double eta = f > 0 ? s * (1 - f) / f : 0;
-    std::fprintf(stderr,
-                 "\rresampled %llu/%llu, tiles %llu/%llu (%.0f%%)  %.1f tiles/s  ETA %.0f s   ",
-                 static_cast<unsigned long long>(p.resampled),
-                 static_cast<unsigned long long>(p.to_resample),
-                 static_cast<unsigned long long>(p.done),
-                 static_cast<unsigned long long>(p.total), 100.0 * f, rate, eta);
-    if (finished) std::fprintf(stderr, "\n");
+// "1-3, 5, 7-9": the 1-based indexes where `flags` is set (or unset).
+std::string IndexRuns(const std::vector<char>& flags, bool set) {
+  std::string s;
+  for (std::size_t i = 0; i < flags.size();) {
+    if ((flags[i] != 0) != set) {
+      ++i;
+      continue;
+    }
+    std::size_t j = i;
+    while (j + 1 < flags.size() && (flags[j + 1] != 0) == set) ++j;
+    s += (s.empty() ? "" : ", ") + std::to_string(i + 1);
+    if (j > i) s += "-" + std::to_string(j + 1);
+    i = j + 1;
   }
+  return s.empty() ? "none" : s;
+}
 
- private:
-  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_;
-};
+// planet-tile build ... --status: which partitions are done. Exit 0 when
+// every partition of a count is (or the pyramid is finished), else 3.
+int RunStatus(const BuildOptions& o) {
+  std::optional<int> count;
+  if (!o.partition.empty()) {
+    try {
+      count = ParsePartition(o.partition).count;
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
+  const PartitionedBuildStatus st = ReadPartitionedBuildStatus(o.output);
+  std::vector<PartitionSetStatus> sets = st.sets;
+  if (count && std::none_of(sets.begin(), sets.end(),
+                            [&](const PartitionSetStatus& s) { return s.count == *count; })) {
+    PartitionSetStatus none;
+    none.count = *count;
+    none.started.assign(*count, 0);
+    none.done.assign(*count, 0);
+    sets.push_back(none);
+  }
+  bool all_done = false;
+  for (const PartitionSetStatus& s : sets) {
+    if (count && s.count != *count) continue;
+    const bool done = s.done_count() == s.count;
+    all_done = all_done || done;
+    std::printf("%s: %d of %d partitions done\n", o.output.c_str(), s.done_count(), s.count);
+    std::printf("  done:      %s\n", IndexRuns(s.done, true).c_str());
+    std::printf("  not done:  %s\n", IndexRuns(s.done, false).c_str());
+    std::vector<char> running(s.count);
+    for (int i = 0; i < s.count; ++i) running[i] = s.started[i] && !s.done[i];
+    std::printf("  started, not done: %s\n", IndexRuns(running, true).c_str());
+    if (done) {
+      std::printf("  all done: planet-tile merge -o %s%s\n", o.output.c_str(),
+                  sets.size() > 1 ? (" --partitions " + std::to_string(s.count)).c_str() : "");
+    }
+  }
+  if (sets.empty()) {
+    if (st.finished && !st.staged) {
+      std::printf("%s: a finished pyramid (no build staged)\n", o.output.c_str());
+      return 0;
+    }
+    std::printf("%s: %s\n", o.output.c_str(),
+                st.staged ? "a build is staged, without partitions" : "no build staged");
+  }
+  return all_done ? 0 : 3;
+}
 
 int RunBuild(const BuildOptions& o) {
+  if (o.status) return RunStatus(o);
   PyramidBuildOptions po;
+  if (!o.partition.empty()) {
+    try {
+      po.partition = ParsePartition(o.partition);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(e.what());
+    }
+  }
   if (o.format == "directory") {
     po.store = StoreFormat::kDirectory;
   } else if (o.format == "archive") {
@@ -142,6 +193,32 @@ int RunBuild(const BuildOptions& o) {
     throw UsageError(e.what());
   }
   const PyramidManifest& m = r.manifest;
+  if (po.partition) {
+    const PyramidPartition& p = *po.partition;
+    const PartitionPlan& plan = *r.plan;
+    const std::size_t first = plan.first[p.index - 1], last = plan.first[p.index];
+    if (r.already_complete) {
+      std::printf("partition %d/%d of %s is already done\n", p.index, p.count, o.output.c_str());
+    } else {
+      const BuildTimings& t = r.timings;
+      std::printf("partition %d/%d of %s: units %zu-%zu of %zu at level %d (%llu tiles at "
+                  "level %d), levels %d..%d: %llu tiles written, %llu kept, %llu halo tiles "
+                  "computed\n",
+                  p.index, p.count, o.output.c_str(), first + 1, last, plan.first[p.count],
+                  plan.unit_level, static_cast<unsigned long long>(plan.weight[p.index - 1]),
+                  m.max_level, m.max_level, plan.unit_level,
+                  static_cast<unsigned long long>(r.tiles_written),
+                  static_cast<unsigned long long>(r.tiles_skipped),
+                  static_cast<unsigned long long>(r.halo_tiles));
+      std::printf("time %.2f s; thread-seconds: resample %.2f, mip %.2f, borders %.2f, "
+                  "encode %.2f, write %.2f\n",
+                  t.wall, t.resample, t.mip, t.borders, t.encode, t.write);
+    }
+    std::printf("when all %d are done (planet-tile build %s -o %s --status): planet-tile merge "
+                "-o %s\n",
+                p.count, o.input.c_str(), o.output.c_str(), o.output.c_str());
+    return 0;
+  }
   if (r.already_complete) {
     std::printf("pyramid %s is already complete (%llu tiles)\n", o.output.c_str(),
                 static_cast<unsigned long long>(m.total_tiles()));
@@ -206,6 +283,13 @@ void AddBuildCommand(CLI::App& app, Runner& run) {
   cmd->add_flag("--force", o->force, "Replace an existing output (or interrupted build)");
   cmd->add_flag("--resume", o->resume,
                 "Finish an interrupted build of the same input and options");
+  cmd->add_option("--partition", o->partition,
+                  "I/N: build only partition I of N (1 <= I <= N) into the shared output, "
+                  "resuming its earlier run; then `planet-tile merge -o OUTPUT` "
+                  "(docs/cluster.md)");
+  cmd->add_flag("--status", o->status,
+                "Say which partitions of OUTPUT are done (with --partition I/N: of N) and exit: "
+                "0 when all are, 3 when not");
   cmd->callback([&run, o] { run = [o] { return RunBuild(*o); }; });
 }
 

@@ -32,6 +32,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "planet/body.h"
@@ -88,6 +89,59 @@ struct BuildProgress {
   }
 };
 
+/// One share of a partitioned build (docs/cluster.md): partition `index` of
+/// `count`, 1-based. Every partition of a build runs with the same input,
+/// options and output, anywhere that sees the output's file system.
+struct PyramidPartition {
+  int index = 1;  ///< this partition, in [1, count]
+  int count = 1;  ///< partitions of the build, in [1, kMaxPartitions]
+  /// The level whose tiles are the units of work (whole subtrees down to the
+  /// maximum level) dealt out to partitions; unset: PlanPartitions chooses.
+  /// Must lie in [max(0, L - MaxPartitionDepth(layout)), L], L the maximum
+  /// level, and be the same for every partition of a build.
+  std::optional<int> unit_level;
+  /// The most partitions one build may have.
+  static constexpr int kMaxPartitions = 65536;
+};
+
+/// Parses "I/N" (decimal, 1 <= I <= N <= kMaxPartitions). Throws
+/// std::invalid_argument with a message quoting `text`.
+PyramidPartition ParsePartition(std::string_view text);
+
+/// The deepest subtree a partition's unit may have, in levels: the largest d
+/// with B 2^d <= N (layout's tile size N and border B). A tile's border
+/// copies at most B pixels of each neighbour, which d levels deeper are at
+/// most N pixels: within the neighbours of the unit's own deepest tiles, so
+/// that a partition needs only a one-tile ring of its neighbours' work.
+int MaxPartitionDepth(const TileLayout& layout);
+
+/// How a partitioned build deals the tiles of a pyramid out: the tiles of
+/// `unit_level` (the units) in id order, cut into `count` contiguous runs of
+/// about equal weight, a unit's weight being the number of its descendants
+/// at the maximum level that the pyramid has (its covered area). Partition
+/// i (1-based) builds levels max..unit_level of the units
+/// tiles[unit_level][first[i - 1], first[i]); the merge builds the levels
+/// above. Deterministic: it depends only on the tile sets, layout and count.
+struct PartitionPlan {
+  int count = 1;       ///< partitions
+  int unit_level = 0;  ///< the level of the units
+  /// count + 1 indexes into tiles[unit_level]: partition i's units are
+  /// [first[i - 1], first[i]). first[0] = 0, first[count] = the unit count.
+  std::vector<std::size_t> first;
+  /// Tiles at the maximum level of each partition's units (index i - 1).
+  std::vector<std::uint64_t> weight;
+};
+
+/// The plan of a build of `tiles` (PyramidTiles) in `count` partitions.
+/// The unit level, unless given, is the coarsest level at which there are
+/// at least 8 units per partition, no coarser than max - MaxPartitionDepth
+/// (the maximum level when no level has that many). Throws
+/// std::invalid_argument for a count outside [1, kMaxPartitions] or a unit
+/// level outside the range PyramidPartition::unit_level allows.
+PartitionPlan PlanPartitions(const std::vector<std::vector<TileKey>>& tiles,
+                             const TileLayout& layout, int count,
+                             std::optional<int> unit_level = std::nullopt);
+
 /// Options of BuildPyramid.
 struct PyramidBuildOptions {
   std::string output;                        ///< the pyramid's final path
@@ -106,6 +160,12 @@ struct PyramidBuildOptions {
   /// in a temporary file in the staging directory.
   std::size_t memory_budget = std::size_t(256) << 20;
   std::string input_path;                    ///< for the manifest's name, size and checksum
+  /// Set: build only this partition's share, into the shared staging
+  /// location (docs/cluster.md); MergePyramidPartitions finishes the build.
+  /// A partition always resumes its own earlier, interrupted run; `force`
+  /// only lets it run while a finished pyramid is at `output` (the merge
+  /// replaces it), and `resume` changes nothing.
+  std::optional<PyramidPartition> partition;
   /// Called (serialised) as tiles finish; may be empty.
   std::function<void(const BuildProgress&)> progress;
 
@@ -114,7 +174,8 @@ struct PyramidBuildOptions {
   /// Throws std::invalid_argument with a message naming the option (tile
   /// size not a power of two in [64, 1024], border outside [1, 4], max level
   /// outside [0, 20], an encoding that cannot hold the data type, int16
-  /// scale not positive, threads < 0, force with resume).
+  /// scale not positive, threads < 0, force with resume, a partition index
+  /// outside [1, count]).
   void Validate() const;
 };
 
@@ -134,11 +195,23 @@ struct BuildResult {
   std::uint64_t tiles_skipped = 0;    ///< found complete by --resume
   std::uint64_t pixels = 0;           ///< stored pixels of all tiles, border included
   BuildTimings timings;
-  bool already_complete = false;      ///< --resume found a finished pyramid
+  /// --resume found a finished pyramid; for a partition: it was done already.
+  bool already_complete = false;
+  /// Partition builds: the plan, and how many of the tiles the partition
+  /// computed belong to its neighbours (the ring it needs for its borders;
+  /// computed at every level, never stored).
+  std::optional<PartitionPlan> plan;
+  std::uint64_t halo_tiles = 0;
 };
 
 /// The staging location of a build of `output`: `output` + ".partial".
 std::string StagingPath(const std::string& output);
+
+/// Where the partitions of a build of `output` keep their state (done
+/// markers, the unit level's interiors, value ranges; for archives their
+/// staged tiles): `output` + ".partitions", one directory "I-of-N" per
+/// partition (docs/formats.md, "Partitioned builds").
+std::string PartitionsPath(const std::string& output);
 
 /// Builds the pyramid of `source` on `body` under `mapping` (see the header
 /// comment). Errors: std::invalid_argument for invalid options or an output
@@ -147,6 +220,55 @@ std::string StagingPath(const std::string& output);
 /// resuming), std::runtime_error when the output cannot be written.
 BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Mapping& mapping,
                          const PyramidBuildOptions& options);
+
+/// Options of MergePyramidPartitions.
+struct PyramidMergeOptions {
+  std::string output;               ///< the pyramid's final path, as the partitions had it
+  /// The partition count to merge; unset: the one count that partitions of
+  /// `output` were run with (an error if there are several).
+  std::optional<int> partitions;
+  int threads = 0;                  ///< worker threads; 0 = all cores
+  bool force = false;               ///< replace a finished pyramid at `output`
+  /// Interiors of one level in memory up to this many bytes, else in a
+  /// temporary file in the staging directory.
+  std::size_t memory_budget = std::size_t(256) << 20;
+  /// Called (serialised) as tiles finish; may be empty.
+  std::function<void(const BuildProgress&)> progress;
+};
+
+/// Finishes a partitioned build: checks that every partition of the count
+/// is done and that they built the same input with the same options, takes
+/// over their tiles, builds the levels above the unit level from the
+/// partitions' saved interiors and finishes the pyramid as BuildPyramid
+/// does (manifest, value ranges, archive packed in id order, staging moved
+/// to `output`): byte-identical to a single-process build. Restartable: a
+/// merge that died is simply run again. Errors: std::invalid_argument when
+/// partitions are missing or not done (the message names them), disagree,
+/// or `output` exists without force; std::runtime_error when the staged
+/// state cannot be read or the output written.
+BuildResult MergePyramidPartitions(const PyramidMergeOptions& options);
+
+/// Where the partitions of one count stand.
+struct PartitionSetStatus {
+  int count = 0;              ///< N
+  std::vector<char> started;  ///< started[i]: partition i + 1 has begun (its directory exists)
+  std::vector<char> done;     ///< done[i]: partition i + 1 has finished
+  /// The partitions done, of count.
+  int done_count() const;
+};
+
+/// What is at and beside `output`: the finished pyramid, a staged build,
+/// partitions of one or more counts.
+struct PartitionedBuildStatus {
+  bool finished = false;  ///< a pyramid is at `output`
+  bool staged = false;    ///< a build is staged at StagingPath(output)
+  std::vector<PartitionSetStatus> sets;  ///< by ascending count
+};
+
+/// Reads the state of the builds of `output` from the file system (cheap:
+/// no tile is read). Throws std::runtime_error when a done marker cannot be
+/// read.
+PartitionedBuildStatus ReadPartitionedBuildStatus(const std::string& output);
 
 /// A value read from a pyramid at a place.
 struct PyramidSample {

@@ -225,7 +225,11 @@ class TileWriter {
   /// A writer of `store` format for `format`'s tiles, staging in the
   /// directory `staging` (created if missing; with `resume`, tiles already
   /// complete there are kept and reported by Has, leftovers of interrupted
-  /// writes are removed). Throws std::runtime_error naming the path.
+  /// writes are removed). Without `resume` an archive writer starts empty,
+  /// while a directory writer still reports the tile files it finds and
+  /// leaves every other file alone: the partitions of a build share one
+  /// staging directory, and none may remove another's temporary files.
+  /// Throws std::runtime_error naming the path.
   static std::unique_ptr<TileWriter> Create(StoreFormat store, const TileFormat& format,
                                             const std::string& staging, bool resume);
   virtual ~TileWriter() = default;
@@ -240,6 +244,14 @@ class TileWriter {
   virtual void Put(const TileKey& tile, const EncodedTile& encoded) = 0;
   /// Makes every tile Put so far durable (for a resume) before returning.
   virtual void Flush() = 0;
+  /// Takes over the complete tiles that another writer of the same store
+  /// format and TileFormat staged in the directory `other_staging` (a
+  /// partition's): a directory writer moves their files into its own tree,
+  /// an archive writer copies their rows (replacing tiles it has). Has,
+  /// ReadStaged and Finish then see them. Leftovers of interrupted writes
+  /// there are ignored; a directory that holds no staged tiles adds none.
+  /// Throws std::runtime_error.
+  virtual void Import(const std::string& other_staging) = 0;
   /// Writes the manifest, moves the finished pyramid to `final_path`
   /// (replacing what is there) and removes the staging location. `ranges`
   /// gives every tile's value range (elevation), in any order. Throws

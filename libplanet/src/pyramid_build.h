@@ -1,0 +1,162 @@
+// libplanet, private: the parts of a pyramid build that the single-process
+// build (pyramid.cc), a partition and the merge (pyramid_partition.cc)
+// share: what a build derives from its input and options, the interiors of
+// one level, and the one level loop that turns interiors into stored tiles.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "planet/pyramid.h"
+#include "planet/store.h"
+
+namespace planet::detail {
+
+/// The staged copy of a build's options, in the staging directory: what a
+/// resume, a partition and the merge compare.
+inline constexpr const char* kBuildOptionsName = "build.json";
+
+/// Everything a build derives from its input and options before any tile is
+/// made.
+struct BuildSetup {
+  TileFormat format;                          ///< every tile's format
+  int channels = 1;                           ///< interior channels (imagery: the input's 1..4)
+  bool alpha = false;                         ///< imagery whose last channel is alpha
+  int max_level = 0;                          ///< L
+  std::vector<std::vector<TileKey>> tiles;    ///< PyramidTiles: tiles[l] sorted by id
+  PyramidManifest manifest;                   ///< all but the value range
+  bool chosen_level = false;                  ///< L chosen by ChooseMaxLevel
+};
+
+/// Checks the input against the options (channels, kind) and derives the
+/// build's tiles and manifest (with the input's CRC-32). Throws InputError
+/// for an input that does not fit the options.
+BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapping& mapping,
+                        const PyramidBuildOptions& options);
+
+/// The interiors of one level: `count` slots of `floats` each, in memory or,
+/// past the budget, in an unlinked temporary file in `dir` (so that nothing
+/// is left behind however the process ends). Write and Read of distinct
+/// slots may run on many threads.
+class InteriorStore {
+ public:
+  InteriorStore(std::size_t count, std::size_t floats, std::size_t budget,
+                const std::filesystem::path& dir);
+  ~InteriorStore();
+  InteriorStore(const InteriorStore&) = delete;
+  InteriorStore& operator=(const InteriorStore&) = delete;
+
+  /// Floats per slot.
+  std::size_t floats() const { return floats_; }
+  /// Stores `floats()` floats from `data` in `slot`.
+  void Write(std::size_t slot, const float* data);
+  /// The floats of `slot`: a view into memory, or read into `buffer`.
+  const float* View(std::size_t slot, std::vector<float>& buffer) const;
+  /// Copies the floats of `slot` to `data`.
+  void Read(std::size_t slot, float* data) const;
+
+ private:
+  std::size_t floats_;
+  std::vector<float> memory_;
+  int fd_ = -1;
+};
+
+/// One level of the loop: the tiles whose interiors it computes, and which
+/// of them it also encodes and stores (the others are a partition's halo:
+/// neighbours whose interiors only feed the stored tiles' borders and the
+/// next level's halo).
+struct LevelWork {
+  int level = 0;                              ///< the level, 0..L
+  const std::vector<TileKey>* keys = nullptr; ///< sorted by id
+  std::vector<char> store;                    ///< per key; empty: store every key
+  /// Whether keys[k] is encoded and stored.
+  bool stores(std::size_t k) const { return store.empty() || store[k] != 0; }
+};
+
+/// What the level loop works with.
+struct LevelContext {
+  const RasterSource* source = nullptr;  ///< the input; null when the loop starts from interiors
+  const Body* body = nullptr;            ///< with source: the body and mapping resampled onto
+  const Mapping* mapping = nullptr;
+  ResampleOptions resample;              ///< `threads` ignored (one per tile)
+  TileFormat format;
+  int channels = 1;                      ///< interior channels
+  bool alpha = false;                    ///< imagery with alpha (mips weight colour by it)
+  bool srgb = false;                     ///< imagery stored sRGB-encoded
+  TileWriter* writer = nullptr;          ///< where stored tiles go (Has: kept by a resume)
+  int threads = 1;                       ///< workers, >= 1
+  std::size_t memory_budget = 0;         ///< per level, bytes (InteriorStore)
+  std::filesystem::path temp_dir;        ///< for interiors past the budget
+  std::function<void(const BuildProgress&)> progress;  ///< may be empty
+};
+
+/// The level loop (pyramid.h's header comment, steps 2 to 5): per level,
+/// pass 1 computes interiors (resampled at the first level, 2 x 2
+/// nodata-aware box mips of the finer level's above it; float32 tiles a
+/// resume finds complete are decoded instead of resampled), pass 2 fills
+/// the stored tiles' borders from the same level's interiors, encodes them
+/// and writes them (tiles the writer has are kept). A tile's bytes depend
+/// only on the interiors of itself and its neighbours.
+class LevelLoop {
+ public:
+  /// A loop over `context`; progress counts `to_resample` tiles to
+  /// resample and `to_store` to store, over all levels Run is given.
+  LevelLoop(LevelContext context, std::uint64_t to_resample, std::uint64_t to_store);
+
+  /// Runs `levels` in order, deepest first, each one level above the last.
+  /// The first level resamples the input when `finer` is null, else mips
+  /// `finer`, the interiors of `finer_keys` one level deeper. Returns the
+  /// last level's interiors. Throws what resampling and writing throw.
+  std::unique_ptr<InteriorStore> Run(const std::vector<LevelWork>& levels,
+                                     const std::vector<TileKey>* finer_keys,
+                                     std::unique_ptr<InteriorStore> finer);
+
+  /// The value range of every tile stored or kept so far (elevation; NaN
+  /// for imagery), in level then id order.
+  const std::vector<std::pair<TileKey, TileValueRange>>& ranges() const { return ranges_; }
+  std::uint64_t written() const { return written_; }  ///< tiles encoded and stored
+  std::uint64_t skipped() const { return skipped_; }  ///< tiles the writer had already
+  /// Thread-seconds per phase so far (wall unset).
+  BuildTimings timings() const;
+
+ private:
+  struct Clocks;
+  LevelContext c_;
+  BuildProgress progress_;
+  std::vector<std::pair<TileKey, TileValueRange>> ranges_;
+  std::uint64_t written_ = 0, skipped_ = 0;
+  std::shared_ptr<Clocks> clocks_;
+};
+
+/// Sets the manifest's value range from `ranges` and finishes the staged
+/// build into `output` (TileWriter::Finish), removing the staged build
+/// options first. Returns the seconds it took.
+double FinishPyramid(PyramidManifest& manifest, TileWriter& writer,
+                     const std::vector<std::pair<TileKey, TileValueRange>>& ranges,
+                     const std::filesystem::path& staging, const std::string& output);
+
+/// Builds partition `options.partition` of the build `setup` describes
+/// (pyramid_partition.cc); BuildPyramid's partitioned path. `start` is when
+/// BuildPyramid began.
+BuildResult BuildPartition(const RasterSource& source, const Body& body, const Mapping& mapping,
+                           const PyramidBuildOptions& options, BuildSetup setup,
+                           std::chrono::steady_clock::time_point start);
+
+/// Writes `text` to `path` atomically through a temporary name unique to
+/// this host and process, so that processes on many machines may write the
+/// same shared file. Throws std::runtime_error.
+void WriteSharedFile(const std::filesystem::path& path, const std::string& text);
+
+/// The whole file at `path` as text; empty when it cannot be read.
+std::string ReadTextFile(const std::filesystem::path& path);
+
+/// The number of worker threads `threads` asks for (0: all cores).
+int WorkerThreads(int threads);
+
+}  // namespace planet::detail
