@@ -274,6 +274,54 @@ TEST(Stores, ArchiveResumeKeepsCommittedTiles) {
   fs::remove_all(d);
 }
 
+// A partition's writer: its staged tiles are taken over by the merge's.
+TEST(Stores, WritersImportTilesAnotherWriterStaged) {
+  const fs::path d = TempDir("import");
+  const TileFormat f = Format(TileDataType::kFloat32, TileEncoding::kRaw);
+  const EncodedTile one = EncodeElevationTile(f, std::vector<float>(f.sample_count(), 1));
+  const EncodedTile two = EncodeElevationTile(f, std::vector<float>(f.sample_count(), 2));
+  for (StoreFormat store : {StoreFormat::kDirectory, StoreFormat::kArchive}) {
+    const fs::path part = d / (std::string(StoreFormatName(store)) + "-part");
+    const fs::path main = d / (std::string(StoreFormatName(store)) + "-main");
+    {
+      auto w = TileWriter::Create(store, f, part.string(), false);
+      w->Put(TileKey(1, 1, 0, 1), two);
+      w->Put(TileKey(2, 0, 0, 0), two);
+      w->Flush();
+    }
+    // A leftover of an interrupted write there is not a tile.
+    if (store == StoreFormat::kDirectory) {
+      std::ofstream(part / "tiles/1/1/0/1.f32.tmp-123") << "half";
+    }
+    auto w = TileWriter::Create(store, f, main.string(), false);
+    w->Put(TileKey(2, 0, 0, 0), one);
+    w->Flush();
+    w->Import(part.string());
+    w->Import((d / "nothing-staged").string());
+    EXPECT_TRUE(w->Has(TileKey(1, 1, 0, 1))) << StoreFormatName(store);
+    EXPECT_EQ(w->ReadStaged(TileKey(2, 0, 0, 0)), two.bytes) << StoreFormatName(store);
+    PyramidManifest m;
+    m.format = f;
+    m.max_level = 1;
+    m.levels = {{0, 1}, {1, 1}};
+    m.global = false;
+    w->Finish(m, {}, (d / StoreFormatName(store)).string());
+    const auto read = TileStore::Open((d / StoreFormatName(store)).string());
+    EXPECT_EQ(read->ReadBytes(TileKey(1, 1, 0, 1)), two.bytes);
+    EXPECT_EQ(read->TileIds(1).size(), 1u);
+  }
+  // Without resume a directory writer still sees the tiles staged there and
+  // leaves other files (another partition's writes in flight) alone.
+  const fs::path shared = d / "shared";
+  TileWriter::Create(StoreFormat::kDirectory, f, shared.string(), false)
+      ->Put(TileKey(0, 0, 0, 0), one);
+  std::ofstream(shared / "tiles/0/0/0/1.f32.tmp-456") << "in flight";
+  auto again = TileWriter::Create(StoreFormat::kDirectory, f, shared.string(), false);
+  EXPECT_TRUE(again->Has(TileKey(0, 0, 0, 0)));
+  EXPECT_TRUE(fs::exists(shared / "tiles/0/0/0/1.f32.tmp-456"));
+  fs::remove_all(d);
+}
+
 TEST(Stores, DirectoryPathsFollowTheKey) {
   EXPECT_EQ(DirectoryTilePath(TileKey(4, 3, 5, 2), Format(TileDataType::kFloat32, TileEncoding::kDeflate)),
             "tiles/4/3/5/2.f32z");
