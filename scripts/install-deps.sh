@@ -12,6 +12,7 @@ packages=(
   libboost-dev                # Boost.Beast/Asio: planet-tile serve
   libgtest-dev libgmock-dev   # tests
   libbenchmark-dev libs2-dev  # benchmarks (S2 only as a comparison)
+  slurm-wlm munge             # tests: partitioned builds on a one-node Slurm cluster
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -59,6 +59,10 @@ target_link_libraries(partition_test PRIVATE planet_geotiff)
 if(PLANET_BUILD_TOOLS)
   planet_cli_test(cli_build_test cli_build_test.cc)
   target_link_libraries(cli_build_test PRIVATE SQLite::SQLite3)
+  # Partitions from the command line, and on a one-node Slurm cluster it
+  # starts (samples/cluster/ job scripts).
+  planet_cli_test(cli_cluster_test cli_cluster_test.cc)
+  target_compile_definitions(cli_cluster_test PRIVATE PLANET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 planet_test(tile_cache_test tile_cache_test.cc)
 if(PLANET_BUILD_TOOLS)
