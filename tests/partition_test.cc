@@ -352,6 +352,26 @@ TEST_F(PartitionedBuild, RefusesMixedBuildsAndExistingOutputs) {
   EXPECT_TRUE(Contents(Path("single")) == Contents(Path("out")));
 }
 
+TEST_F(PartitionedBuild, TheMergeRefusesWhenStagedTilesAreGone) {
+  const std::string input = GlobalElevation();
+  PyramidBuildOptions o = Small(64, 1, 2);
+  Build(input, o, "out", Part(1, 2));
+  Build(input, o, "out", Part(2, 2));
+  fs::remove_all(StagingPath(Path("out")));
+  PyramidMergeOptions mo;
+  mo.output = Path("out");
+  EXPECT_THROW(MergePyramidPartitions(mo), std::invalid_argument);
+  EXPECT_FALSE(fs::exists(Path("out")));
+  // Running the partitions again is not enough (they are done); with their
+  // state removed too, they build again and the merge succeeds.
+  fs::remove_all(PartitionsPath(Path("out")));
+  Build(input, o, "out", Part(1, 2));
+  Build(input, o, "out", Part(2, 2));
+  MergePyramidPartitions(mo);
+  Build(input, o, "single");
+  EXPECT_TRUE(Contents(Path("single")) == Contents(Path("out")));
+}
+
 TEST_F(PartitionedBuild, MorePartitionsThanUnitsLeaveSomeEmpty) {
   const std::string input = RegionalElevation();
   PyramidBuildOptions o = Small(64, 1, 1);

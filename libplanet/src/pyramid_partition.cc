@@ -695,9 +695,29 @@ BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
   auto writer = TileWriter::Create(store, m.format, staging.string(), true);
   for (int i = 1; i <= count; ++i) writer->Import(PartitionDir(o.output, i, count).string());
 
+  // Every stored tile has a range: the counts must agree with the markers,
+  // and each partition's first and last tile be staged (a cheap check that
+  // the staged tiles are still there; the full check is `verify`).
   std::vector<std::pair<TileKey, TileValueRange>> ranges;
   for (int i = 1; i <= count; ++i) {
+    const std::size_t before = ranges.size();
     LoadRanges(PartitionDir(o.output, i, count) / kRangesName, ranges);
+    const DoneMarker& d = markers[i - 1];
+    if (ranges.size() - before != d.tiles) {
+      throw std::runtime_error("partition " + std::to_string(i) + " of " + std::to_string(count) +
+                               " of '" + o.output + "' lists " +
+                               std::to_string(ranges.size() - before) + " tiles, its marker " +
+                               std::to_string(d.tiles) + ": run it again");
+    }
+    for (const std::size_t k : {before, ranges.size() - 1}) {
+      if (d.tiles > 0 && !writer->Has(ranges[k].first)) {
+        throw std::invalid_argument("tile " + ranges[k].first.ToString() + " of partition " +
+                                    std::to_string(i) + " of " + std::to_string(count) +
+                                    " is not staged in '" + staging.string() +
+                                    "' any more: remove '" + PartitionsPath(o.output) +
+                                    "' and run the partitions again");
+      }
+    }
   }
   const int n = m.format.layout.tile_size;
   const int threads = detail::WorkerThreads(o.threads);

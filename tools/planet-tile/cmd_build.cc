@@ -199,6 +199,11 @@ int RunBuild(const BuildOptions& o) {
     const std::size_t first = plan.first[p.index - 1], last = plan.first[p.index];
     if (r.already_complete) {
       std::printf("partition %d/%d of %s is already done\n", p.index, p.count, o.output.c_str());
+    } else if (first == last) {
+      std::printf("partition %d/%d of %s: no units (%zu units at level %d for %d partitions): "
+                  "done\n",
+                  p.index, p.count, o.output.c_str(), plan.first[p.count], plan.unit_level,
+                  p.count);
     } else {
       const BuildTimings& t = r.timings;
       std::printf("partition %d/%d of %s: units %zu-%zu of %zu at level %d (%llu tiles at "

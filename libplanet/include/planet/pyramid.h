@@ -22,7 +22,10 @@
 // Determinism: a tile's bytes depend only on the input and the options, not
 // on the thread count or the order of work; tiles already complete in the
 // staging location are kept by --resume, and the result is byte-identical to
-// an uninterrupted build. (float32 tiles hold their interiors exactly, so a
+// an uninterrupted build. A build may also run as N partitions (processes
+// on any machines sharing the output, docs/cluster.md), each building whole
+// subtrees plus the ring of neighbouring tiles their borders read, and a
+// merge that builds the levels above: byte-identical to one process. (float32 tiles hold their interiors exactly, so a
 // resume decodes the deepest level's complete tiles instead of resampling
 // them; int16 and rgba8 interiors are resampled again.)
 #pragma once
