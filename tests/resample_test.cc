@@ -4,7 +4,9 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <mutex>
 #include <random>
 
 #include "planet/image_io.h"
@@ -390,6 +392,79 @@ TEST_F(ResampleTest, InterpolatedCoordinatesStayWithinTheirErrorBound) {
       }
     }
   }
+}
+
+// The same on a global raster, for every face: the poles (where longitude
+// turns round a point), the antimeridian and both diagonals of every face.
+// Pixels whose taps wrap across the antimeridian or reach past a pole row
+// are skipped (the coordinate raster is not linear there).
+TEST_F(ResampleTest, InterpolatedCoordinatesStayWithinTheirErrorBoundOnEveryFace) {
+  const int w = 1440, h = 720;
+  std::unique_ptr<RasterSource> sources[2];
+  for (int axis = 0; axis < 2; ++axis) {
+    TestTiff t;
+    t.width = w;
+    t.height = h;
+    t.lon_step = t.lat_step = 0.25;
+    t.tile = 256;
+    for (int j = 0; j < t.height; ++j) {
+      for (int i = 0; i < t.width; ++i) t.values.push_back((axis == 0 ? i : j) + 0.5);
+    }
+    const std::string path = Path("global" + std::to_string(axis) + ".tif");
+    WriteTestTiff(path, t);
+    sources[axis] = RasterSource::Open(path);
+  }
+  const Body wgs84;
+  for (const auto& info : AllMappingMethods()) {
+    const Mapping m(info.method);
+    for (Face face = 0; face < kFaceCount; ++face) {
+      const FaceGrid grid = FaceGrid::WholeFace(face, 192);
+      ResampleOptions exact;
+      exact.max_coordinate_error = 0;
+      exact.max_supersample = 1;
+      const std::vector<float> ex = Resample(*sources[0], wgs84, m, grid, exact);
+      const std::vector<float> ey = Resample(*sources[1], wgs84, m, grid, exact);
+      for (double tolerance : {0.01, 0.1}) {
+        ResampleOptions approx = exact;
+        approx.max_coordinate_error = tolerance;
+        double worst = 0;
+        for (int axis = 0; axis < 2; ++axis) {
+          const std::vector<float> a = Resample(*sources[axis], wgs84, m, grid, approx);
+          const std::vector<float>& e = axis == 0 ? ex : ey;
+          for (std::size_t k = 0; k < a.size(); ++k) {
+            if (!(ex[k] > 1.5 && ex[k] < w - 1.5 && ey[k] > 1.5 && ey[k] < h - 1.5)) continue;
+            worst = std::max(worst, double(std::fabs(a[k] - e[k])));
+          }
+        }
+        EXPECT_LE(worst, tolerance + 2e-4) << info.name << " face " << face;
+      }
+    }
+  }
+}
+
+// ResampleRows hands over every row once, with the values Resample gives.
+TEST_F(ResampleTest, RowsGoToTheSinkOnceWithResamplesValues) {
+  auto source = RasterSource::Open(PLANET_DATA_DIR "/etopo5.tif");
+  const Body wgs84;
+  const Mapping m(MappingMethod::kQsc);
+  const FaceGrid grid = FaceGrid::WholeFace(4, 200);
+  ResampleOptions o;
+  o.threads = 2;
+  const std::vector<float> want = Resample(*source, wgs84, m, grid, o);
+  std::vector<float> got(want.size(), -1);
+  std::vector<int> seen(grid.height, 0);
+  std::mutex mutex;
+  ResampleRows(*source, wgs84, m, grid, o, [&](int row0, int row1, const float* values) {
+    std::lock_guard lock(mutex);
+    ASSERT_LE(0, row0);
+    ASSERT_LT(row0, row1);
+    ASSERT_LE(row1, grid.height);
+    for (int j = row0; j < row1; ++j) ++seen[j];
+    std::memcpy(&got[static_cast<std::size_t>(row0) * grid.width], values,
+                sizeof(float) * grid.width * (row1 - row0));
+  });
+  for (int j = 0; j < grid.height; ++j) EXPECT_EQ(seen[j], 1) << j;
+  EXPECT_EQ(0, std::memcmp(got.data(), want.data(), want.size() * sizeof(float)));
 }
 
 }  // namespace

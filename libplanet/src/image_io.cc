@@ -2,6 +2,7 @@
 
 
 #include <OpenImageIO/imageio.h>
+#include <tiffio.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -60,7 +61,7 @@ void WriteWithOiio(const std::string& path, const std::string& format_hint,
 // most one code and one comparison corrects it.
 struct SrgbEncoder {
   std::array<float, 256> levels{};  // levels[k]: decision level above code k (1 past the top)
-  std::vector<std::uint8_t> guess = std::vector<std::uint8_t>(65537);
+  std::array<std::uint8_t, 65537> guess{};
   SrgbEncoder() {
     const auto& l = SrgbDecisionLevels();
     std::copy(l.begin(), l.end(), levels.begin());
@@ -77,32 +78,65 @@ struct SrgbEncoder {
     return static_cast<std::uint8_t>(code + (linear >= levels[code]));
   }
 };
-const SrgbEncoder kSrgb;
+const SrgbEncoder kSrgbEncoder;
 
 }  // namespace
 
-std::uint8_t LinearToSrgb8(float linear) { return kSrgb(linear); }
+std::uint8_t LinearToSrgb8(float linear) { return kSrgbEncoder(linear); }
 
-std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channels, bool srgb) {
-  const std::size_t n = values.size() / channels;
-  std::vector<std::uint8_t> out(n * 4);
-  const bool alpha = channels == 2 || channels == 4;
-  const int colours = alpha ? channels - 1 : channels;
-  auto encode = [srgb](float v) -> std::uint8_t {
-    if (srgb) return kSrgb(v);
-    return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0f, 1.0f) * 255));
-  };
+namespace {
+
+// An 8-bit code of v in [0, 1] (clamped; NaN gives 0): sRGB-encoded, or
+// v * 255 rounded.
+template <bool kSrgb>
+[[gnu::always_inline]] inline std::uint8_t EncodeChannel(float v) {
+  v = v > 0 ? v : 0.0f;  // NaN too
+  v = v < 1 ? v : 1.0f;
+  if constexpr (kSrgb) {
+    const std::uint8_t code = kSrgbEncoder.guess[static_cast<int>(v * 65536.0f)];
+    return static_cast<std::uint8_t>(code + (v >= kSrgbEncoder.levels[code]));
+  } else {
+    return static_cast<std::uint8_t>(static_cast<double>(v) * 255 + 0.5);
+  }
+}
+
+// EncodeRgba8 for NC channels.
+template <int NC, bool kSrgb>
+void EncodeRgba8As(const float* values, std::size_t n, std::uint8_t* out) {
+  constexpr bool kAlpha = NC == 2 || NC == 4;
+  constexpr int kColours = kAlpha ? NC - 1 : NC;
   for (std::size_t i = 0; i < n; ++i) {
-    const float* p = values.data() + i * channels;
-    std::uint8_t* q = out.data() + i * 4;
-    if (std::isnan(p[0])) {
+    const float* p = values + i * NC;
+    std::uint8_t* q = out + i * 4;
+    if (p[0] != p[0]) {  // no data
       q[0] = q[1] = q[2] = q[3] = 0;
       continue;
     }
-    for (int c = 0; c < 3; ++c) q[c] = encode(p[colours == 1 ? 0 : c]);
-    q[3] = alpha ? static_cast<std::uint8_t>(std::lround(std::clamp(p[channels - 1], 0.0f, 1.0f) * 255))
-                 : 255;
+    for (int c = 0; c < 3; ++c) q[c] = EncodeChannel<kSrgb>(p[kColours == 1 ? 0 : c]);
+    q[3] = kAlpha ? EncodeChannel<false>(p[NC - 1]) : 255;
   }
+}
+
+template <int NC>
+void EncodeRgba8As(const float* values, std::size_t n, bool srgb, std::uint8_t* out) {
+  srgb ? EncodeRgba8As<NC, true>(values, n, out) : EncodeRgba8As<NC, false>(values, n, out);
+}
+
+}  // namespace
+
+void EncodeRgba8(std::span<const float> values, int channels, bool srgb, std::uint8_t* out) {
+  const std::size_t n = values.size() / channels;
+  switch (channels) {
+    case 1: EncodeRgba8As<1>(values.data(), n, srgb, out); break;
+    case 2: EncodeRgba8As<2>(values.data(), n, srgb, out); break;
+    case 3: EncodeRgba8As<3>(values.data(), n, srgb, out); break;
+    default: EncodeRgba8As<4>(values.data(), n, srgb, out); break;
+  }
+}
+
+std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channels, bool srgb) {
+  std::vector<std::uint8_t> out(values.size() / channels * 4);
+  EncodeRgba8(values, channels, srgb, out.data());
   return out;
 }
 
@@ -128,55 +162,139 @@ void WritePng8(const std::string& path, int width, int height, int channels,
   WriteWithOiio(path, "png", spec, pixels.data());
 }
 
+// TIFFs are written with libtiff, uncompressed, in strips of kStripRows
+// rows handed to libtiff as they are (no copies: TIFFWriteRawStrip), so
+// that writing costs little beside resampling; PNGs through OpenImageIO.
+constexpr int kStripRows = 32;
+
 struct ImageWriter::Impl {
   std::string path, tmp;
+  int width = 0, height = 0;
+  std::size_t row_bytes = 0;
+  int next_row = 0;  // the next row WriteRows expects
+  // PNG:
   std::unique_ptr<OIIO::ImageOutput> out;
   OIIO::TypeDesc type;
+  // TIFF:
+  TIFF* tiff = nullptr;
+  std::vector<unsigned char> partial;  // rows of a strip not yet complete
   bool committed = false;
+
+  [[noreturn]] void Fail(const std::string& why) const {
+    throw std::runtime_error("cannot write '" + path + "': " + why);
+  }
+  void WriteStrip(int first_row, const unsigned char* data, int rows) {
+    const tmsize_t bytes = static_cast<tmsize_t>(row_bytes * rows);
+    if (TIFFWriteRawStrip(tiff, static_cast<std::uint32_t>(first_row / kStripRows),
+                          const_cast<unsigned char*>(data), bytes) != bytes) {
+      Fail("write failed (disk full?)");
+    }
+  }
 };
 
 ImageWriter::ImageWriter(const std::string& path, int width, int height, int channels,
                          Sample sample)
     : impl_(std::make_unique<Impl>()) {
-  impl_->path = path;
-  impl_->tmp = TempPathFor(path);
-  impl_->type = sample == Sample::kUInt8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
+  Impl& m = *impl_;
+  m.path = path;
+  m.tmp = TempPathFor(path);
+  m.width = width;
+  m.height = height;
+  const int bits = sample == Sample::kUInt8 ? 8 : 32;
+  m.row_bytes = static_cast<std::size_t>(width) * channels * (bits / 8);
+  const bool alpha = sample == Sample::kUInt8 && (channels == 2 || channels == 4);
   const bool png = path.size() > 4 && path.compare(path.size() - 4, 4, ".png") == 0;
-  OIIO::ImageSpec spec(width, height, channels, impl_->type);
   if (png) {
+    m.type = sample == Sample::kUInt8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
+    OIIO::ImageSpec spec(width, height, channels, m.type);
     spec.attribute("png:compressionLevel", 1);
-  } else {
-    spec.attribute("compression", "none");
+    if (alpha) spec.alpha_channel = channels - 1;
+    m.out = OIIO::ImageOutput::create("png");
+    if (!m.out || !m.out->open(m.tmp, spec)) {
+      const std::string why = m.out ? m.out->geterror() : OIIO::geterror();
+      std::remove(m.tmp.c_str());
+      m.Fail(why);
+    }
+    return;
   }
-  if (sample == Sample::kUInt8 && (channels == 2 || channels == 4)) spec.alpha_channel = channels - 1;
-  impl_->out = OIIO::ImageOutput::create(png ? "png" : "tiff");
-  if (!impl_->out || !impl_->out->open(impl_->tmp, spec)) {
-    const std::string why = impl_->out ? impl_->out->geterror() : OIIO::geterror();
-    std::remove(impl_->tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "': " + why);
+  m.tiff = TIFFOpen(m.tmp.c_str(), "w");
+  if (!m.tiff) m.Fail(std::strerror(errno));
+  TIFF* t = m.tiff;
+  TIFFSetField(t, TIFFTAG_IMAGEWIDTH, static_cast<std::uint32_t>(width));
+  TIFFSetField(t, TIFFTAG_IMAGELENGTH, static_cast<std::uint32_t>(height));
+  TIFFSetField(t, TIFFTAG_SAMPLESPERPIXEL, static_cast<std::uint16_t>(channels));
+  TIFFSetField(t, TIFFTAG_BITSPERSAMPLE, static_cast<std::uint16_t>(bits));
+  TIFFSetField(t, TIFFTAG_SAMPLEFORMAT,
+               static_cast<std::uint16_t>(bits == 8 ? SAMPLEFORMAT_UINT : SAMPLEFORMAT_IEEEFP));
+  TIFFSetField(t, TIFFTAG_PLANARCONFIG, static_cast<std::uint16_t>(PLANARCONFIG_CONTIG));
+  TIFFSetField(t, TIFFTAG_PHOTOMETRIC, static_cast<std::uint16_t>(
+                                           channels >= 3 ? PHOTOMETRIC_RGB : PHOTOMETRIC_MINISBLACK));
+  if (channels == 2 || channels == 4) {
+    // Colour is not premultiplied (EncodeRgba8); float extra channels are data.
+    const std::uint16_t extra = alpha ? EXTRASAMPLE_UNASSALPHA : EXTRASAMPLE_UNSPECIFIED;
+    TIFFSetField(t, TIFFTAG_EXTRASAMPLES, static_cast<std::uint16_t>(1), &extra);
   }
+  TIFFSetField(t, TIFFTAG_COMPRESSION, static_cast<std::uint16_t>(COMPRESSION_NONE));
+  TIFFSetField(t, TIFFTAG_ROWSPERSTRIP, static_cast<std::uint32_t>(kStripRows));
 }
 
 ImageWriter::~ImageWriter() {
   if (!impl_->committed) {
     if (impl_->out) impl_->out->close();
+    if (impl_->tiff) TIFFClose(impl_->tiff);
     std::remove(impl_->tmp.c_str());
   }
 }
 
 void ImageWriter::WriteRows(int y0, int y1, const void* data) {
-  if (!impl_->out->write_scanlines(y0, y1, 0, impl_->type, data)) {
-    throw std::runtime_error("cannot write '" + impl_->path + "': " + impl_->out->geterror());
+  Impl& m = *impl_;
+  if (y0 != m.next_row || y1 < y0 || y1 > m.height) {
+    m.Fail("rows " + std::to_string(y0) + ".." + std::to_string(y1) + " out of order");
   }
+  m.next_row = y1;
+  if (m.out) {
+    if (!m.out->write_scanlines(y0, y1, 0, m.type, data)) m.Fail(m.out->geterror());
+    return;
+  }
+  const auto* p = static_cast<const unsigned char*>(data);
+  int y = y0;
+  // Complete a strip begun by an earlier call.
+  if (!m.partial.empty()) {
+    const int have = y % kStripRows;
+    const int take = std::min(y1, y + (kStripRows - have)) - y;
+    m.partial.insert(m.partial.end(), p, p + m.row_bytes * take);
+    p += m.row_bytes * take;
+    y += take;
+    if (y % kStripRows == 0 || y == m.height) {
+      m.WriteStrip(y - static_cast<int>(m.partial.size() / m.row_bytes), m.partial.data(),
+                   static_cast<int>(m.partial.size() / m.row_bytes));
+      m.partial.clear();
+    }
+  }
+  // Whole strips straight from the caller's rows.
+  while (y < y1 && (y1 - y >= kStripRows || y1 == m.height)) {
+    const int rows = std::min(kStripRows, y1 - y);
+    m.WriteStrip(y, p, rows);
+    p += m.row_bytes * rows;
+    y += rows;
+  }
+  if (y < y1) m.partial.assign(p, p + m.row_bytes * (y1 - y));
 }
 
 void ImageWriter::Commit() {
-  if (!impl_->out->close()) {
-    throw std::runtime_error("cannot write '" + impl_->path + "': " + impl_->out->geterror());
+  Impl& m = *impl_;
+  if (m.next_row != m.height) m.Fail("only " + std::to_string(m.next_row) + " rows written");
+  if (m.out) {
+    if (!m.out->close()) m.Fail(m.out->geterror());
+    m.out.reset();
+  } else {
+    const bool ok = TIFFFlush(m.tiff) == 1;
+    TIFFClose(m.tiff);
+    m.tiff = nullptr;
+    if (!ok) m.Fail("write failed (disk full?)");
   }
-  impl_->out.reset();
-  RenameIntoPlace(impl_->tmp, impl_->path);
-  impl_->committed = true;
+  RenameIntoPlace(m.tmp, m.path);
+  m.committed = true;
 }
 
 void WriteFileAtomically(const std::string& path, std::span<const std::uint8_t> bytes) {

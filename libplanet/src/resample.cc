@@ -1,9 +1,10 @@
 #include "planet/resample.h"
 
 #include <algorithm>
-#include <bit>
 #include <atomic>
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <exception>
 #include <limits>
 #include <mutex>
@@ -41,10 +42,11 @@ class PixelReader {
 
   int period() const { return period_; }
 
-  // The block holding in-range pixel (i, j) (0 <= i < width, 0 <= j < height).
-  // A direct-mapped table of this thread's recent blocks keeps most lookups
+  // The block holding in-range pixel (i, j) (0 <= i < width, 0 <= j < height),
+  // as this thread's table holds it (valid until the next lookup). A
+  // direct-mapped table of this thread's recent blocks keeps most lookups
   // away from the shared cache (its lock and reference counts).
-  [[gnu::always_inline]] const RasterBlock* BlockAt(int i, int j) {
+  [[gnu::always_inline]] const std::shared_ptr<const RasterBlock>& BlockRef(int i, int j) {
     const int bx = i >> shift_, by = j >> shift_;
     const long long key = static_cast<long long>(by) * columns_ + bx;
     Slot& s = slots_[((by & 15) << 4) | (bx & 15)];
@@ -52,8 +54,9 @@ class PixelReader {
       s.block = source_.Block(i, j);
       s.key = key;
     }
-    return s.block.get();
+    return s.block;
   }
+  [[gnu::always_inline]] const RasterBlock* BlockAt(int i, int j) { return BlockRef(i, j).get(); }
 
   // Decodes pixel (i, j) into out[0..channels); false where there is no
   // valid pixel (outside the raster, or no data).
@@ -104,173 +107,42 @@ double CubicWeight(double x) {
   return 0;
 }
 
-// One worker's state: the reader and the chain from image to pixel coords,
-// for a raster of NC channels.
-template <int NC>
-class Sampler {
+// The chain from image coordinates of a face to raster pixel coordinates.
+class PixelChain {
  public:
-  Sampler(const RasterSource& source, const Body& body, const Mapping& mapping,
-          ResampleFilter filter)
-      : reader_(source), body_(body), mapping_(mapping), filter_(filter),
-        spec_(source.spec()) {}
-
-  int period() const { return reader_.period(); }
+  PixelChain(const Body& body, const Mapping& mapping, const GeoReference& geo)
+      : body_(body), mapping_(mapping), geo_(geo) {}
 
   // Raster pixel coordinates (x, y) of image point (s, t) of `face`.
   void ImageToPixel(Face face, double s, double t, double* x, double* y) const {
     const FaceUV<double> f = UnfoldAdjusted(face, SToU(s), TToV(t));
     const UV<double> uv = mapping_.Inverse(f.u, f.v);
     const LatLon ll = body_.DirectionToGeodetic(FaceUVToDirection(f.face, uv.u, uv.v));
-    double d = ll.lon - spec_.geo.west;
+    double d = ll.lon - geo_.west;
     d -= 360.0 * std::floor(d / 360.0);
-    *x = d / spec_.geo.lon_step;
-    *y = (spec_.geo.north - ll.lat) / spec_.geo.lat_step;
-  }
-
-  // The filtered value at raster pixel coordinates (x, y) into out[0..nc);
-  // false where the pixel under (x, y) is not valid.
-  bool Sample(double x, double y, float* out) {
-    if (filter_ == ResampleFilter::kNearest) {
-      int cy = FloorInt(y);
-      if (cy == spec_.height && y <= spec_.height * (1 + 1e-12)) cy = spec_.height - 1;  // lat -90
-      return reader_.Get(FloorInt(x), cy, out);
-    }
-    const double fx = x - 0.5, fy = y - 0.5;
-    const int ix = FloorInt(fx), iy = FloorInt(fy);
-    const double wx = fx - ix, wy = fy - iy;
-    if (filter_ == ResampleFilter::kBicubic) {
-      float centre[NC];
-      if (!reader_.Get(FloorInt(x), CentreRow(y), centre)) return false;
-      if (Bicubic(ix, iy, wx, wy, out)) return true;
-    }
-    // The four taps; the pixel under (x, y) is one of them.
-    float p[4][NC];
-    bool ok[4];
-    const RasterBlock* b = nullptr;
-    if (ix >= 0 && iy >= 0 && ix + 1 < spec_.width && iy + 1 < spec_.height) {
-      b = reader_.BlockAt(ix, iy);
-      if (ix + 1 >= b->x0 + b->width || iy + 1 >= b->y0 + b->height) b = nullptr;
-    }
-    if (b && b->type == SampleType::kUInt8 && reader_.decoder().lut_always_valid &&
-        !reader_.decoder().alpha) {
-      // The common imagery case: 8-bit, no alpha, no nodata: all four taps
-      // valid, decoded by table from one base pointer.
-      const float* lut = reader_.decoder().lut;
-      const unsigned char* p00 = b->PixelBytes(ix, iy);
-      const std::size_t row = static_cast<std::size_t>(b->width) * NC;
-      const float fwx = static_cast<float>(wx), fwy = static_cast<float>(wy);
-      for (int c = 0; c < NC; ++c) {
-        const float v00 = lut[p00[c]], v10 = lut[p00[NC + c]];
-        const float v01 = lut[p00[row + c]], v11 = lut[p00[row + NC + c]];
-        const float top = v00 + fwx * (v10 - v00), bottom = v01 + fwx * (v11 - v01);
-        out[c] = top + fwy * (bottom - top);
-      }
-      return true;
-    }
-    if constexpr (NC == 1) {
-      // One-channel elevation: four values from one base pointer; any NaN
-      // (no data) goes the general way below.
-      if (b && (b->type != SampleType::kUInt8) && !reader_.decoder().float_nodata &&
-          !reader_.decoder().multi_nodata) {
-        const unsigned char* p00 = b->PixelBytes(ix, iy);
-        const std::size_t row = static_cast<std::size_t>(b->width);
-        float v[4];
-        if (b->type == SampleType::kFloat32) {
-          const float* f = reinterpret_cast<const float*>(p00);
-          const PixelDecoder& d = reader_.decoder();
-          v[0] = f[0] * d.scale + d.offset;
-          v[1] = f[1] * d.scale + d.offset;
-          v[2] = f[row] * d.scale + d.offset;
-          v[3] = f[row + 1] * d.scale + d.offset;
-        } else {
-          const std::uint16_t* q = reinterpret_cast<const std::uint16_t*>(p00);
-          const float* lut = reader_.decoder().lut;
-          v[0] = lut[q[0]];
-          v[1] = lut[q[1]];
-          v[2] = lut[q[row]];
-          v[3] = lut[q[row + 1]];
-        }
-        if (v[0] - v[0] == 0 && v[1] - v[1] == 0 && v[2] - v[2] == 0 && v[3] - v[3] == 0) {
-          const float fwx = static_cast<float>(wx), fwy = static_cast<float>(wy);
-          const float top = v[0] + fwx * (v[1] - v[0]), bottom = v[2] + fwx * (v[3] - v[2]);
-          out[0] = top + fwy * (bottom - top);
-          return true;
-        }
-      }
-    }
-    if (b) {  // all four inside one block: no wrapping, one lookup
-      const PixelDecoder& d = reader_.decoder();
-      ok[0] = d.DecodeN<NC>(*b, ix, iy, p[0]);
-      ok[1] = d.DecodeN<NC>(*b, ix + 1, iy, p[1]);
-      ok[2] = d.DecodeN<NC>(*b, ix, iy + 1, p[2]);
-      ok[3] = d.DecodeN<NC>(*b, ix + 1, iy + 1, p[3]);
-    } else {
-      for (int k = 0; k < 4; ++k) ok[k] = reader_.Get(ix + (k & 1), iy + (k >> 1), p[k]);
-    }
-    if (ok[0] && ok[1] && ok[2] && ok[3]) {
-      for (int c = 0; c < NC; ++c) {
-        const float top = p[0][c] + static_cast<float>(wx) * (p[1][c] - p[0][c]);
-        const float bottom = p[2][c] + static_cast<float>(wx) * (p[3][c] - p[2][c]);
-        out[c] = top + static_cast<float>(wy) * (bottom - top);
-      }
-      return true;
-    }
-    const int centre = (FloorInt(x) - ix) + 2 * (CentreRow(y) - iy);
-    if (centre < 0 || centre > 3 || !ok[centre]) return false;
-    // Some taps missing: renormalise over the valid ones.
-    double acc[NC] = {}, wsum = 0;
-    const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
-    for (int k = 0; k < 4; ++k) {
-      if (!ok[k] || w[k] == 0) continue;
-      for (int c = 0; c < NC; ++c) acc[c] += w[k] * p[k][c];
-      wsum += w[k];
-    }
-    if (!(wsum > 0)) {  // the centre tap has weight 0 only at an exact pixel edge
-      for (int c = 0; c < NC; ++c) out[c] = p[centre][c];
-      return true;
-    }
-    for (int c = 0; c < NC; ++c) out[c] = static_cast<float>(acc[c] / wsum);
-    return true;
+    *x = d / geo_.lon_step;
+    *y = (geo_.north - ll.lat) / geo_.lat_step;
   }
 
  private:
-  // The row of the pixel under y; y = height exactly (latitude -90 at the
-  // south edge) belongs to the last row.
-  int CentreRow(double y) const {
-    const int cy = FloorInt(y);
-    return cy == spec_.height && y <= spec_.height * (1 + 1e-12) ? spec_.height - 1 : cy;
-  }
-
-  bool Bicubic(int ix, int iy, double wx, double wy, float* out) {
-    double kx[4], ky[4];
-    for (int k = 0; k < 4; ++k) {
-      kx[k] = CubicWeight(wx - (k - 1));
-      ky[k] = CubicWeight(wy - (k - 1));
-    }
-    double acc[NC] = {};
-    for (int b = 0; b < 4; ++b) {
-      for (int a = 0; a < 4; ++a) {
-        float p[NC];
-        if (!reader_.Get(ix - 1 + a, iy - 1 + b, p)) return false;
-        const double w = kx[a] * ky[b];
-        for (int c = 0; c < nc_; ++c) acc[c] += w * p[c];
-      }
-    }
-    for (int c = 0; c < nc_; ++c) out[c] = static_cast<float>(acc[c]);
-    return true;
-  }
-
-  PixelReader reader_;
   const Body& body_;
   const Mapping& mapping_;
-  ResampleFilter filter_;
-  const RasterSpec& spec_;
-  static constexpr int nc_ = NC;
+  const GeoReference& geo_;
 };
 
-constexpr int kChunkRows = 32;
+// x continued from `from` across the antimeridian (period > 0): within half
+// a period of it.
+inline double Unwrap(double period, double from, double x) {
+  if (period > 0) {
+    const double d = x - from;
+    if (d > period / 2) return x - period;
+    if (d < -period / 2) return x + period;
+  }
+  return x;
+}
 
-// Longest run of pixels interpolated between exact points.
+// Longest run of pixels interpolated between exact points (cells are this
+// wide; rows also use it).
 constexpr int kSpan = 64;
 
 // Fills xs[0..n), ys[0..n) with the raster pixel coordinates of the image
@@ -280,24 +152,16 @@ constexpr int kSpan = 64;
 // are within max_error / 2 of it; otherwise each half is treated alike, down to
 // runs of 4 that are computed exactly; runs end at the face edges, middle and
 // diagonals. In a global raster x continues across
-// the antimeridian (it may leave [0, period)); PixelReader wraps it back.
-template <typename SamplerType>
-void PixelCoordinateRow(const SamplerType& sampler, Face face, double s0, double ds, double t, int n,
+// the antimeridian (it may leave [0, period)).
+void PixelCoordinateRow(const PixelChain& chain, Face face, double s0, double ds, double t, int n,
                         double period, double max_error, double* xs, double* ys,
                         std::vector<char>& known) {
   known.assign(static_cast<std::size_t>(n), 0);
   auto exact = [&](int i) {
-    if (!known[i]) sampler.ImageToPixel(face, s0 + i * ds, t, &xs[i], &ys[i]);
+    if (!known[i]) chain.ImageToPixel(face, s0 + i * ds, t, &xs[i], &ys[i]);
     known[i] = 1;
   };
-  auto unwrap = [&](double from, double x) {
-    if (period > 0) {
-      const double d = x - from;
-      if (d > period / 2) return x - period;
-      if (d < -period / 2) return x + period;
-    }
-    return x;
-  };
+  auto unwrap = [&](double from, double x) { return Unwrap(period, from, x); };
   // Fills the run [a, b], whose end points are exact.
   auto refine = [&](auto&& self, int a, int b) -> void {
     if (b - a < 2) return;
@@ -354,24 +218,832 @@ void PixelCoordinateRow(const SamplerType& sampler, Face face, double s0, double
   // (where the grid continues on the next face), the face's middle u' = 0 and
   // its diagonals u' = +-v' (QSC's kinks, Everitt's |w|).
   const double v = TToV(t);
-  std::vector<int> breaks = {0, n - 1};
+  int breaks[12] = {0, n - 1};
+  int count = 2;
   for (double sb : {0.0, 1.0, 0.5, UToS(v), UToS(-v)}) {
     const double x = (sb - s0) / ds;  // fractional index of the break
-    const int i = static_cast<int>(std::floor(x));
+    if (!(x > -1 && x < n)) continue;
+    const int i = FloorInt(x);
     for (int k : {i, i + 1}) {
-      if (k > 0 && k < n - 1) breaks.push_back(k);
+      if (k > 0 && k < n - 1) breaks[count++] = k;
     }
   }
-  std::sort(breaks.begin(), breaks.end());
-  breaks.erase(std::unique(breaks.begin(), breaks.end()), breaks.end());
+  // Sorted, without repeats (a dozen at most: insertion).
+  int sorted = 0;
+  for (int k = 0; k < count; ++k) {
+    const int value = breaks[k];
+    int at = sorted;
+    while (at > 0 && breaks[at - 1] > value) --at;
+    if (at > 0 && breaks[at - 1] == value) continue;
+    for (int m = sorted; m > at; --m) breaks[m] = breaks[m - 1];
+    breaks[at] = value;
+    ++sorted;
+  }
+  count = sorted;
   exact(0);
-  for (std::size_t r = 0; r + 1 < breaks.size(); ++r) {
+  for (int r = 0; r + 1 < count; ++r) {
     for (int a = breaks[r]; a < breaks[r + 1]; a += kSpan) {
       const int b = std::min(breaks[r + 1], a + kSpan);
       exact(b);
       refine(refine, a, b);
     }
   }
+}
+
+// Raster pixel coordinates of a lattice of output pixel centres: lattice
+// column k is the centre of grid column k - 1 (k in [0, width + 1], one
+// beyond the grid on either side), lattice row r that of grid row r.
+//
+// Plan(r0, r1) covers rows r0..r1 with cells, at most kSpan lattice columns
+// wide, that never straddle the face's edges, middle lines or diagonals (the
+// places where the coordinates have kinks; see PixelCoordinateRow). In a
+// cell, coordinates follow the biquadratic through the exact chain at its
+// corners, edge midpoints and centre where the exact chain at the 16 other
+// points of the 5 x 5 grid of its halves and quarters agrees with it within
+// max_error / 2; otherwise the cell splits into four, down to cells under 8
+// lattice steps, whose rows go through PixelCoordinateRow. A cell past a face
+// edge (tile borders) goes row by row at once; one crossing a diagonal
+// splits (without checking) down to that size, so that only a strip of small
+// cells along the diagonal goes row by row. So the exact chain runs about 25
+// times per cell (64 x 65 pixels for a chunk of 64 rows), not 4 times per 64
+// pixels of every row.
+class LatticeCoordinates {
+ public:
+  LatticeCoordinates(const PixelChain& chain, const FaceGrid& grid, double period,
+                     double max_error)
+      : chain_(chain), grid_(grid), period_(period), max_error_(max_error),
+        columns_(grid.width + 2) {}
+
+  // Prepares grid rows [r0, r1] (r0 >= -1, r1 <= height).
+  void Plan(int r0, int r1) {
+    cells_.clear();
+    top_.clear();
+    std::vector<int> rows = Breaks(r0, r1, /*rows=*/true);
+    std::vector<int> cols = Breaks(0, columns_ - 1, /*rows=*/false);
+    for (std::size_t a = 0; a + 1 < rows.size(); ++a) {
+      Band band{rows[a], rows[a + 1], {}};
+      for (std::size_t b = 0; b + 1 < cols.size(); ++b) {
+        band.cells.push_back(Build(cols[b], cols[b + 1], rows[a], rows[a + 1], nullptr));
+      }
+      top_.push_back(std::move(band));
+    }
+  }
+
+  // Fills xs[0..width + 2), ys with lattice row r (a row Plan covered); in
+  // a global raster x is wrapped into [0, period).
+  void Row(int r, double* xs, double* ys) {
+    for (const Band& band : top_) {
+      if (r < band.r0 || r > band.r1) continue;
+      for (int cell : band.cells) Eval(cell, r, xs, ys);
+      break;
+    }
+    if (period_ > 0) {
+      for (int k = 0; k < columns_; ++k) {
+        double x = xs[k];
+        if (x < 0) {
+          x += period_;
+        } else if (x >= period_) {
+          x -= period_;
+        }
+        xs[k] = x;
+      }
+    }
+  }
+
+ private:
+  enum class Kind { kQuadratic, kSplit, kRows };
+  // The exact values on the 3 x 3 nodes of a cell (x unwrapped).
+  struct Nodes {
+    double x[3][3], y[3][3];  // [row node][column node]
+  };
+  struct Cell {
+    int c0, c1, r0, r1;
+    Kind kind;
+    int children[4] = {-1, -1, -1, -1};  // kSplit: top-left, top-right, bottom-left, bottom-right
+    int rm = 0;                           // kSplit: the split row (in both halves)
+    double fm = 0.5, gm = 0.5;  // kQuadratic: the middle nodes' fractions
+    Nodes nodes{};
+  };
+  struct Band {
+    int r0, r1;
+    std::vector<int> cells;
+  };
+
+  double S(int k) const { return grid_.s0 + (k - 0.5) * grid_.step; }
+  double T(int r) const { return grid_.t0 + (r + 0.5) * grid_.step; }
+  void Exact(int k, int r, double* x, double* y) const {
+    chain_.ImageToPixel(grid_.face, S(k), T(r), x, y);
+  }
+
+  // Segment ends over [lo, hi]: every kSpan (columns only) and both sides of
+  // the lines 0, 1/2 and 1 in s (columns) or t (rows).
+  std::vector<int> Breaks(int lo, int hi, bool rows) const {
+    std::vector<int> b = {lo, hi};
+    if (!rows) {
+      for (int k = lo + kSpan; k < hi; k += kSpan) b.push_back(k);
+    }
+    for (double line : {0.0, 0.5, 1.0}) {
+      // Fractional index of the line.
+      const double f = rows ? (line - grid_.t0) / grid_.step - 0.5 : (line - grid_.s0) / grid_.step + 0.5;
+      if (!(f > lo - 1 && f < hi + 1)) continue;
+      const int i = FloorInt(f);
+      for (int k : {i, i + 1}) {
+        if (k > lo && k < hi) b.push_back(k);
+      }
+    }
+    std::sort(b.begin(), b.end());
+    b.erase(std::unique(b.begin(), b.end()), b.end());
+    return b;
+  }
+
+  // Whether the cell reaches past the face.
+  bool PastFace(int c0, int c1, int r0, int r1) const {
+    return S(c0) < 0 || S(c1) > 1 || T(r0) < 0 || T(r1) > 1;
+  }
+  // Whether the cell crosses one of the face's diagonals.
+  bool CrossesDiagonal(int c0, int c1, int r0, int r1) const {
+    const double sa = S(c0), sb = S(c1), ta = T(r0), tb = T(r1);
+    const bool main = std::max(sa, ta) < std::min(sb, tb);           // s = t
+    const bool anti = std::max(sa, 1 - tb) < std::min(sb, 1 - ta);  // s = 1 - t
+    return main || anti;
+  }
+
+  // The biquadratic through `n` at fractions (f, g) of the cell.
+  static double Interpolate(const double v[3][3], double fm, double gm, double f, double g) {
+    const double l0 = (g - gm) * (g - 1) / gm, l1 = g * (g - 1) / (gm * (gm - 1)),
+                 l2 = g * (g - gm) / (1 - gm);
+    double c[3];
+    for (int a = 0; a < 3; ++a) c[a] = v[0][a] * l0 + v[1][a] * l1 + v[2][a] * l2;
+    const double C = ((c[1] - c[0]) / fm - (c[2] - c[0])) / (fm - 1);
+    const double B = (c[2] - c[0]) - C;
+    return c[0] + f * (B + f * C);
+  }
+
+  // Builds the cell [c0, c1] x [r0, r1]; `given`: its nodes, known from the
+  // parent (null for a top-level cell). Returns its index.
+  int Build(int c0, int c1, int r0, int r1, const Nodes* given) {
+    const int index = static_cast<int>(cells_.size());
+    cells_.push_back(Cell{c0, c1, r0, r1, Kind::kRows});
+    if (max_error_ <= 0 || c1 - c0 < 8 || r1 - r0 < 8 || PastFace(c0, c1, r0, r1)) return index;
+    const int cm = (c0 + c1) / 2, rm = (r0 + r1) / 2;
+    if (CrossesDiagonal(c0, c1, r0, r1)) {
+      // Split until the quarters off the diagonal are smooth; those on it
+      // end up row by row, a strip along the diagonal.
+      int children[4];
+      children[0] = Build(c0, cm, r0, rm, nullptr);
+      children[1] = Build(cm, c1, r0, rm, nullptr);
+      children[2] = Build(c0, cm, rm, r1, nullptr);
+      children[3] = Build(cm, c1, rm, r1, nullptr);
+      Cell& self = cells_[index];
+      self.kind = Kind::kSplit;
+      self.rm = rm;
+      std::copy(children, children + 4, self.children);
+      return index;
+    }
+    // The 5 x 5 grid of ends, quarters and middle along both axes.
+    const int cs[5] = {c0, (c0 + cm) / 2, cm, (cm + c1) / 2, c1};
+    const int rs[5] = {r0, (r0 + rm) / 2, rm, (rm + r1) / 2, r1};
+    double gx[5][5], gy[5][5];
+    for (int b = 0; b < 5; ++b) {
+      for (int a = 0; a < 5; ++a) {
+        if (given && a % 2 == 0 && b % 2 == 0) {
+          gx[b][a] = given->x[b / 2][a / 2];
+          gy[b][a] = given->y[b / 2][a / 2];
+        } else {
+          Exact(cs[a], rs[b], &gx[b][a], &gy[b][a]);
+        }
+      }
+    }
+    const double ref = gx[0][0];
+    for (auto& row : gx) {
+      for (double& x : row) x = Unwrap(period_, ref, x);
+    }
+    Cell cell{c0, c1, r0, r1, Kind::kQuadratic};
+    cell.fm = double(cm - c0) / (c1 - c0);
+    cell.gm = double(rm - r0) / (r1 - r0);
+    for (int b = 0; b < 3; ++b) {
+      for (int a = 0; a < 3; ++a) {
+        cell.nodes.x[b][a] = gx[2 * b][2 * a];
+        cell.nodes.y[b][a] = gy[2 * b][2 * a];
+      }
+    }
+    // The residual can peak between the check points: check against half
+    // the allowed error, as PixelCoordinateRow does.
+    const double check = 0.5 * max_error_;
+    bool ok = true;
+    for (int b = 0; b < 5 && ok; ++b) {
+      const double g = double(rs[b] - r0) / (r1 - r0);
+      for (int a = (b % 2 == 0) ? 1 : 0; a < 5 && ok; a += (b % 2 == 0) ? 2 : 1) {
+        const double f = double(cs[a] - c0) / (c1 - c0);
+        ok = std::fabs(Interpolate(cell.nodes.x, cell.fm, cell.gm, f, g) - gx[b][a]) <= check &&
+             std::fabs(Interpolate(cell.nodes.y, cell.fm, cell.gm, f, g) - gy[b][a]) <= check;
+      }
+    }
+    if (ok) {
+      cells_[index] = cell;
+      return index;
+    }
+    // Split into four; their nodes are this grid's points.
+    Nodes quarter[4];
+    for (int q = 0; q < 4; ++q) {
+      const int oa = (q & 1) * 2, ob = (q >> 1) * 2;
+      for (int b = 0; b < 3; ++b) {
+        for (int a = 0; a < 3; ++a) {
+          quarter[q].x[b][a] = gx[ob + b][oa + a];
+          quarter[q].y[b][a] = gy[ob + b][oa + a];
+        }
+      }
+    }
+    int children[4];
+    children[0] = Build(c0, cm, r0, rm, &quarter[0]);
+    children[1] = Build(cm, c1, r0, rm, &quarter[1]);
+    children[2] = Build(c0, cm, rm, r1, &quarter[2]);
+    children[3] = Build(cm, c1, rm, r1, &quarter[3]);
+    Cell& self = cells_[index];  // after the children: cells_ may have grown
+    self.kind = Kind::kSplit;
+    self.rm = rm;
+    std::copy(children, children + 4, self.children);
+    return index;
+  }
+
+  void Eval(int index, int r, double* xs, double* ys) {
+    const Cell& cell = cells_[index];
+    switch (cell.kind) {
+      case Kind::kQuadratic: {
+        const double g = double(r - cell.r0) / (cell.r1 - cell.r0);
+        const double gm = cell.gm;
+        const double l0 = (g - gm) * (g - 1) / gm, l1 = g * (g - 1) / (gm * (gm - 1)),
+                     l2 = g * (g - gm) / (1 - gm);
+        double cx[3], cy[3];
+        for (int a = 0; a < 3; ++a) {
+          cx[a] = cell.nodes.x[0][a] * l0 + cell.nodes.x[1][a] * l1 + cell.nodes.x[2][a] * l2;
+          cy[a] = cell.nodes.y[0][a] * l0 + cell.nodes.y[1][a] * l1 + cell.nodes.y[2][a] * l2;
+        }
+        const double fm = cell.fm;
+        const double Cx = ((cx[1] - cx[0]) / fm - (cx[2] - cx[0])) / (fm - 1);
+        const double Bx = (cx[2] - cx[0]) - Cx;
+        const double Cy = ((cy[1] - cy[0]) / fm - (cy[2] - cy[0])) / (fm - 1);
+        const double By = (cy[2] - cy[0]) - Cy;
+        const double inv = 1.0 / (cell.c1 - cell.c0);
+        for (int k = cell.c0; k <= cell.c1; ++k) {
+          const double f = (k - cell.c0) * inv;
+          xs[k] = cx[0] + f * (Bx + f * Cx);
+          ys[k] = cy[0] + f * (By + f * Cy);
+        }
+        break;
+      }
+      case Kind::kSplit: {
+        const int top = r <= cell.rm ? 0 : 2;
+        const int left = cell.children[top], right = cell.children[top + 1];
+        Eval(left, r, xs, ys);
+        Eval(right, r, xs, ys);
+        break;
+      }
+      case Kind::kRows:
+        PixelCoordinateRow(chain_, grid_.face, S(cell.c0), grid_.step, T(r), cell.c1 - cell.c0 + 1,
+                           period_, max_error_, xs + cell.c0, ys + cell.c0, known_);
+        break;
+    }
+  }
+
+  const PixelChain& chain_;
+  const FaceGrid& grid_;
+  double period_, max_error_;
+  int columns_;
+  std::vector<Cell> cells_;
+  std::vector<Band> top_;
+  std::vector<char> known_;
+};
+
+// How the fast paths read taps: through the 8- or 16-bit table, or float32
+// times scale plus offset; kGeneral: always the general path.
+enum class Taps { kGeneral, kLut8, kLut16, kFloat32 };
+
+// One worker's sampling of a raster of NC channels: the filtered value at
+// raster pixel coordinates. The point filters have fast paths for taps that
+// lie in one block (or at least in the raster, unwrapped) and are all valid;
+// everything else (wrapping, poles, no data, raster edges) goes the general
+// way, which gives the same values where both apply.
+template <int NC>
+class Sampler {
+ public:
+  static constexpr bool kAlpha = NC == 2 || NC == 4;
+
+  Sampler(const RasterSource& source, ResampleFilter filter)
+      : reader_(source), filter_(filter), spec_(source.spec()), d_(source.decoder()) {
+    // The specialised run and footprint functions for this filter and
+    // sample type.
+    const bool valid_by_table = d_.lut_always_valid;
+    Taps taps = Taps::kGeneral;
+    if (!d_.multi_nodata) {
+      switch (spec_.type) {
+        case SampleType::kUInt8: taps = Taps::kLut8; break;
+        case SampleType::kUInt16:
+        case SampleType::kInt16: taps = Taps::kLut16; break;
+        default: taps = Taps::kFloat32; break;  // float64 is stored as float32
+      }
+    }
+    if (filter == ResampleFilter::kBicubic) taps = Taps::kGeneral;
+    auto choose = [&]<ResampleFilter F>() {
+      switch (taps) {
+        case Taps::kGeneral: Use<F, Taps::kGeneral, true>(); break;
+        case Taps::kLut8:
+          valid_by_table ? Use<F, Taps::kLut8, false>() : Use<F, Taps::kLut8, true>();
+          break;
+        case Taps::kLut16:
+          valid_by_table ? Use<F, Taps::kLut16, false>() : Use<F, Taps::kLut16, true>();
+          break;
+        case Taps::kFloat32: Use<F, Taps::kFloat32, true>(); break;
+      }
+    };
+    if (filter == ResampleFilter::kNearest) {
+      choose.template operator()<ResampleFilter::kNearest>();
+    } else {
+      choose.template operator()<ResampleFilter::kBilinear>();
+    }
+  }
+
+  int period() const { return reader_.period(); }
+
+  // out[i * NC ..] for n points (xs[i], ys[i]): the point filter's value
+  // (colour un-premultiplied), NaN where the pixel under the point is not
+  // valid.
+  void PointRun(const double* xs, const double* ys, int n, float* out) {
+    (this->*run_)(xs, ys, n, out);
+  }
+  // The mean of na x nb point samples spread evenly over the parallelogram
+  // (ax, ay), (bx, by) around (x, y), into out[0..NC) as PointRun writes it.
+  void Footprint(double x, double y, double ax, double ay, double bx, double by, int na, int nb,
+                 float* out) {
+    (this->*footprint_)(x, y, ax, ay, bx, by, na, nb, out);
+  }
+
+ private:
+  using RunFn = void (Sampler::*)(const double*, const double*, int, float*);
+  using FootprintFn = void (Sampler::*)(double, double, double, double, double, double, int, int,
+                                        float*);
+
+  template <ResampleFilter F, Taps K, bool kCheck>
+  void Use() {
+    run_ = &Sampler::Run<F, K, kCheck>;
+    footprint_ = &Sampler::Mean<F, K, kCheck>;
+  }
+
+  // Writes value (premultiplied) to out, un-premultiplied, or NaN if invalid.
+  [[gnu::always_inline]] static void Store(bool valid, const float* value, float* out) {
+    if (!valid) {
+      for (int c = 0; c < NC; ++c) out[c] = std::numeric_limits<float>::quiet_NaN();
+      return;
+    }
+    if constexpr (kAlpha) {
+      const float a = value[NC - 1];
+      for (int c = 0; c < NC - 1; ++c) out[c] = a > 0 ? value[c] / a : 0.0f;
+      out[NC - 1] = a;
+    } else {
+      for (int c = 0; c < NC; ++c) out[c] = value[c];
+    }
+  }
+
+  template <ResampleFilter F, Taps K, bool kCheck>
+  void Run(const double* xs, const double* ys, int n, float* out) {
+    for (int i = 0; i < n; ++i) {
+      float v[NC];
+      const bool valid = Point<F, K, kCheck>(xs[i], ys[i], v);
+      Store(valid, v, out + static_cast<std::size_t>(i) * NC);
+    }
+  }
+
+  template <ResampleFilter F, Taps K, bool kCheck>
+  void Mean(double x, double y, double ax, double ay, double bx, double by, int na, int nb,
+            float* out) {
+    double acc[NC] = {};
+    int count = 0;
+    for (int b = 0; b < nb; ++b) {
+      const double fb = (b + 0.5) / nb - 0.5;
+      for (int a = 0; a < na; ++a) {
+        const double fa = (a + 0.5) / na - 0.5;
+        float sub[NC];
+        if (!Point<F, K, kCheck>(x + fa * ax + fb * bx, y + fa * ay + fb * by, sub)) continue;
+        for (int c = 0; c < NC; ++c) acc[c] += sub[c];
+        ++count;
+      }
+    }
+    float value[NC];
+    for (int c = 0; c < NC; ++c) value[c] = static_cast<float>(acc[c] / std::max(count, 1));
+    Store(count > 0, value, out);
+  }
+
+  // Bytes of one sample as blocks store them for taps K.
+  template <Taps K>
+  static constexpr std::size_t kSampleBytes = K == Taps::kLut8 ? 1 : K == Taps::kLut16 ? 2 : 4;
+
+  // Makes the block of in-raster pixel (i, j) the current one.
+  void Enter(int i, int j) {
+    current_ = reader_.BlockRef(i, j);  // held: the slot may be reused
+    const RasterBlock& b = *current_;
+    bx0_ = b.x0;
+    by0_ = b.y0;
+    // Blocks hold at least one pixel.
+    bw_[0] = static_cast<unsigned>(b.width);
+    bh_[0] = static_cast<unsigned>(b.height);
+    bw_[1] = bw_[0] - 1;
+    bh_[1] = bh_[0] - 1;
+    stride_ = static_cast<std::size_t>(b.width) * NC * b.sample_size();
+    base_ = b.data.data();
+  }
+  // The bytes of pixel (i, j) of the current block.
+  template <Taps K>
+  [[gnu::always_inline]] const unsigned char* InCurrent(int i, int j) const {
+    return base_ + static_cast<std::size_t>(j - by0_) * stride_ +
+           static_cast<std::size_t>(i - bx0_) * (NC * kSampleBytes<K>);
+  }
+  // Whether pixels (i..i + extra, j..j + extra) lie in the current block
+  // (extra 0 or 1).
+  [[gnu::always_inline]] bool InBlock(int i, int j, int extra) const {
+    return static_cast<unsigned>(i - bx0_) < bw_[extra] &&
+           static_cast<unsigned>(j - by0_) < bh_[extra];
+  }
+  [[gnu::always_inline]] bool InRaster(int i, int j, int extra) const {
+    return i >= 0 && j >= 0 && i + extra < spec_.width && j + extra < spec_.height;
+  }
+
+  // The value of channel c of the pixel whose bytes start at p, and whether
+  // the raw sample is the (one-channel float) nodata value.
+  template <Taps K>
+  [[gnu::always_inline]] float Tap(const unsigned char* p, int c) const {
+    if constexpr (K == Taps::kLut8) {
+      return (kAlpha && c == NC - 1) ? d_.alpha_lut[p[c]] : d_.lut[p[c]];
+    } else if constexpr (K == Taps::kLut16) {
+      std::uint16_t code;
+      std::memcpy(&code, p + 2 * c, 2);
+      return (kAlpha && c == NC - 1) ? d_.alpha_lut[code] : d_.lut[code];
+    } else {
+      float r;
+      std::memcpy(&r, p + 4 * c, 4);
+      if (d_.float_nodata && r == d_.nodata_f) return std::numeric_limits<float>::quiet_NaN();
+      return r * d_.scale + d_.offset;
+    }
+  }
+  // Decodes a pixel (as PixelDecoder::DecodeN does, for the cases the fast
+  // paths take); false if not valid.
+  template <Taps K, bool kCheck>
+  [[gnu::always_inline]] bool Decode(const unsigned char* p, float* v) const {
+    for (int c = 0; c < NC; ++c) v[c] = Tap<K>(p, c);
+    if constexpr (kCheck) {
+      bool valid = true;
+      for (int c = 0; c < NC; ++c) valid = valid && v[c] - v[c] == 0;  // finite
+      if (!valid) return false;
+    }
+    if constexpr (kAlpha) {
+      for (int c = 0; c < NC - 1; ++c) v[c] *= v[NC - 1];
+    }
+    return true;
+  }
+
+  // The point filter F at (x, y).
+  template <ResampleFilter F, Taps K, bool kCheck>
+  [[gnu::always_inline]] bool Point(double x, double y, float* out) {
+    if constexpr (K == Taps::kGeneral) {
+      return Sample(x, y, out);
+    } else if constexpr (F == ResampleFilter::kNearest) {
+      const int i = FloorInt(x), j = FloorInt(y);
+      if (!InBlock(i, j, 0)) {
+        if (!InRaster(i, j, 0)) return Sample(x, y, out);
+        Enter(i, j);
+      }
+      return Decode<K, kCheck>(InCurrent<K>(i, j), out);
+    } else {
+      const double fx = x - 0.5, fy = y - 0.5;
+      const int ix = FloorInt(fx), iy = FloorInt(fy);
+      constexpr std::size_t kPixel = NC * kSampleBytes<K>;
+      const unsigned char* p[4];
+      if (InBlock(ix, iy, 1)) [[likely]] {
+        p[0] = InCurrent<K>(ix, iy);
+        p[1] = p[0] + kPixel;
+        p[2] = p[0] + stride_;
+        p[3] = p[2] + kPixel;
+      } else if (InRaster(ix, iy, 1)) {
+        Enter(ix, iy);
+        if (InBlock(ix, iy, 1)) {
+          p[0] = InCurrent<K>(ix, iy);
+          p[1] = p[0] + kPixel;
+          p[2] = p[0] + stride_;
+          p[3] = p[2] + kPixel;
+        } else {  // taps in two or four blocks
+          for (int k = 0; k < 4; ++k) {
+            const int i = ix + (k & 1), j = iy + (k >> 1);
+            p[k] = reader_.BlockAt(i, j)->PixelBytes(i, j);
+          }
+        }
+      } else {
+        return Sample(x, y, out);
+      }
+      float t[4][NC];
+      for (int k = 0; k < 4; ++k) {
+        if (!Decode<K, kCheck>(p[k], t[k])) return Sample(x, y, out);
+      }
+      const float wx = static_cast<float>(fx - ix), wy = static_cast<float>(fy - iy);
+      for (int c = 0; c < NC; ++c) {
+        const float top = t[0][c] + wx * (t[1][c] - t[0][c]);
+        const float bottom = t[2][c] + wx * (t[3][c] - t[2][c]);
+        out[c] = top + wy * (bottom - top);
+      }
+      return true;
+    }
+  }
+
+  // The row of the pixel under y; y = height exactly (latitude -90 at the
+  // south edge) belongs to the last row.
+  int CentreRow(double y) const {
+    const int cy = FloorInt(y);
+    return cy == spec_.height && y <= spec_.height * (1 + 1e-12) ? spec_.height - 1 : cy;
+  }
+
+  // The general path: any filter, taps anywhere (wrapped in longitude and
+  // across the poles), no data renormalised; false where the pixel under
+  // (x, y) is not valid.
+  [[gnu::noinline]] bool Sample(double x, double y, float* out) {
+    if (filter_ == ResampleFilter::kNearest) return reader_.Get(FloorInt(x), CentreRow(y), out);
+    const double fx = x - 0.5, fy = y - 0.5;
+    const int ix = FloorInt(fx), iy = FloorInt(fy);
+    const double wx = fx - ix, wy = fy - iy;
+    if (filter_ == ResampleFilter::kBicubic) {
+      float centre[NC];
+      if (!reader_.Get(FloorInt(x), CentreRow(y), centre)) return false;
+      if (Bicubic(ix, iy, wx, wy, out)) return true;
+    }
+    float p[4][NC];
+    bool ok[4];
+    for (int k = 0; k < 4; ++k) ok[k] = reader_.Get(ix + (k & 1), iy + (k >> 1), p[k]);
+    if (ok[0] && ok[1] && ok[2] && ok[3]) {
+      for (int c = 0; c < NC; ++c) {
+        const float top = p[0][c] + static_cast<float>(wx) * (p[1][c] - p[0][c]);
+        const float bottom = p[2][c] + static_cast<float>(wx) * (p[3][c] - p[2][c]);
+        out[c] = top + static_cast<float>(wy) * (bottom - top);
+      }
+      return true;
+    }
+    const int centre = (FloorInt(x) - ix) + 2 * (CentreRow(y) - iy);
+    if (centre < 0 || centre > 3 || !ok[centre]) return false;
+    // Some taps missing: renormalise over the valid ones.
+    double acc[NC] = {}, wsum = 0;
+    const double w[4] = {(1 - wx) * (1 - wy), wx * (1 - wy), (1 - wx) * wy, wx * wy};
+    for (int k = 0; k < 4; ++k) {
+      if (!ok[k] || w[k] == 0) continue;
+      for (int c = 0; c < NC; ++c) acc[c] += w[k] * p[k][c];
+      wsum += w[k];
+    }
+    if (!(wsum > 0)) {  // the centre tap has weight 0 only at an exact pixel edge
+      for (int c = 0; c < NC; ++c) out[c] = p[centre][c];
+      return true;
+    }
+    for (int c = 0; c < NC; ++c) out[c] = static_cast<float>(acc[c] / wsum);
+    return true;
+  }
+
+  bool Bicubic(int ix, int iy, double wx, double wy, float* out) {
+    double kx[4], ky[4];
+    for (int k = 0; k < 4; ++k) {
+      kx[k] = CubicWeight(wx - (k - 1));
+      ky[k] = CubicWeight(wy - (k - 1));
+    }
+    double acc[NC] = {};
+    for (int b = 0; b < 4; ++b) {
+      for (int a = 0; a < 4; ++a) {
+        float p[NC];
+        if (!reader_.Get(ix - 1 + a, iy - 1 + b, p)) return false;
+        const double w = kx[a] * ky[b];
+        for (int c = 0; c < NC; ++c) acc[c] += w * p[c];
+      }
+    }
+    for (int c = 0; c < NC; ++c) out[c] = static_cast<float>(acc[c]);
+    return true;
+  }
+
+  PixelReader reader_;
+  ResampleFilter filter_;
+  const RasterSpec& spec_;
+  const PixelDecoder& d_;
+  RunFn run_ = nullptr;
+  FootprintFn footprint_ = nullptr;
+  // The current block of the fast paths (none at first: width 0).
+  std::shared_ptr<const RasterBlock> current_;
+  int bx0_ = 0, by0_ = 0;
+  unsigned bw_[2] = {0, 0}, bh_[2] = {0, 0};  // width, width - 1 (height likewise)
+  std::size_t stride_ = 0;
+  const unsigned char* base_ = nullptr;
+};
+
+constexpr int kChunkRows = 64;
+
+// Resamples rows [j0, j1) of `grid` into out (rows j0.. at out[0]): one
+// worker's chunk.
+template <int NC>
+class ChunkResampler {
+ public:
+  ChunkResampler(const RasterSource& source, const Body& body, const Mapping& mapping,
+                 const FaceGrid& grid, const ResampleOptions& options)
+      : grid_(grid),
+        sampler_(source, options.filter),
+        chain_(body, mapping, source.spec().geo),
+        half_period_(sampler_.period() / 2.0),
+        cap_(std::max(1, options.max_supersample)),
+        lattice_(chain_, grid_, 2 * half_period_, options.max_coordinate_error),
+        columns_(grid.width + 2),
+        column_region_(static_cast<std::size_t>(grid.width) + 1) {
+    for (auto& r : rows_) {
+      r.x.resize(columns_);
+      r.y.resize(columns_);
+    }
+    // Which face region a lattice point lies in: the grid's face (0), past
+    // one of its edges (1..4), or past a corner (-1, where only three faces
+    // meet and UnfoldAdjusted clamps).
+    for (int i = 0; i <= grid.width; ++i) {
+      const double s = grid.s0 + (i + 0.5) * grid.step;
+      column_region_[i] = s < 0 ? 1 : s > 1 ? 2 : 0;
+      if (i < grid.width && column_region_[i] != 0) interior_ = false;
+    }
+    wide_.resize(grid.width);
+  }
+
+  void Run(int j0, int j1, float* out) {
+    const int w = grid_.width;
+    lattice_.Plan(j0 - 1, j1);
+    // Coordinate rows j - 1, j, j + 1 in turn.
+    Row* prev = &rows_[0];
+    Row* cur = &rows_[1];
+    Row* next = &rows_[2];
+    lattice_.Row(j0 - 1, prev->x.data(), prev->y.data());
+    lattice_.Row(j0, cur->x.data(), cur->y.data());
+    for (int j = j0; j < j1; ++j) {
+      lattice_.Row(j + 1, next->x.data(), next->y.data());
+      float* row = out + static_cast<std::size_t>(j - j0) * w * NC;
+      const int rt = RowRegion(j), rt_next = RowRegion(j + 1);
+      const double* x = cur->x.data() + 1;  // pixel i at x[i]
+      const double* y = cur->y.data() + 1;
+      const double* xn = next->x.data() + 1;
+      const double* yn = next->y.data() + 1;
+      const double* xp = prev->x.data() + 1;
+      const double* yp = prev->y.data() + 1;
+      // Which pixels cover 1.5 input pixels or more along an axis (their
+      // value is a footprint mean); the others are point samples.
+      std::uint8_t* wide = wide_.data();
+      if (cap_ == 1) {
+        std::fill(wide, wide + w, 0);
+      } else if (rt == 0 && rt_next == 0 && interior_) {
+        // Forward differences throughout (but for the last pixel, whose
+        // right neighbour may lie on another face): a loop that vectorises.
+        // Across the antimeridian a step is the shorter way round (x is
+        // wrapped into [0, period)); only its length matters here.
+        const double period = half_period_ > 0 ? 2 * half_period_ : kHuge;
+        for (int i = 0; i + 1 < w; ++i) {
+          double ax = std::fabs(x[i + 1] - x[i]), bx = std::fabs(xn[i] - x[i]);
+          ax = std::min(ax, period - ax);
+          bx = std::min(bx, period - bx);
+          const double ay = y[i + 1] - y[i], by = yn[i] - y[i];
+          wide[i] = (ax * ax + ay * ay >= 2.25) | (bx * bx + by * by >= 2.25);
+        }
+        Extent extent = FootprintOf(w - 1, rt, rt_next, x, y, xn, yn, xp, yp);
+        wide[w - 1] = extent.na > 1 || extent.nb > 1;
+      } else {
+        for (int i = 0; i < w; ++i) {
+          const Extent extent = FootprintOf(i, rt, rt_next, x, y, xn, yn, xp, yp);
+          wide[i] = extent.na > 1 || extent.nb > 1;
+        }
+      }
+      // Runs of point samples between footprint means.
+      for (int i = 0; i < w;) {
+        const auto* hit = static_cast<const std::uint8_t*>(std::memchr(wide + i, 1, w - i));
+        const int end = hit ? static_cast<int>(hit - wide) : w;
+        if (end > i) sampler_.PointRun(x + i, y + i, end - i, row + static_cast<std::size_t>(i) * NC);
+        if (end == w) break;
+        const Extent e = FootprintOf(end, rt, rt_next, x, y, xn, yn, xp, yp);
+        // Box filter over the footprint: the mean of na x nb samples.
+        sampler_.Footprint(x[end], y[end], e.ax, e.ay, e.bx, e.by, e.na, e.nb,
+                           row + static_cast<std::size_t>(end) * NC);
+        i = end + 1;
+      }
+      Row* done = prev;
+      prev = cur;
+      cur = next;
+      next = done;
+    }
+  }
+
+ private:
+  struct Row {
+    std::vector<double> x, y;
+  };
+  static constexpr double kHuge = 1e300;  // a "period" that never wraps
+  // A pixel's footprint: its steps to the neighbouring pixel centres along
+  // its two axes, in input pixels, and the samples per axis of its mean.
+  struct Extent {
+    double ax, ay, bx, by;
+    int na, nb;
+  };
+  // The footprint of pixel i of a row (coordinates x, y; the next row's xn,
+  // yn; the previous row's xp, yp), from the difference to the next pixel
+  // centre, or to the previous one where the next lies on another face (so
+  // that a border pixel and the neighbouring face's own pixel get the same
+  // footprint).
+  Extent FootprintOf(int i, int rt, int rt_next, const double* x, const double* y,
+                     const double* xn, const double* yn, const double* xp,
+                     const double* yp) const {
+    const int rs = column_region_[i];
+    const bool corner = rs && rt;
+    const bool fwd_a = column_region_[i + 1] == rs && !corner;
+    const bool fwd_b = rt_next == rt && !corner;
+    Extent e;
+    e.ax = fwd_a ? x[i + 1] - x[i] : x[i] - x[i - 1];
+    e.bx = fwd_b ? xn[i] - x[i] : x[i] - xp[i];
+    e.ay = fwd_a ? y[i + 1] - y[i] : y[i] - y[i - 1];
+    e.by = fwd_b ? yn[i] - y[i] : y[i] - yp[i];
+    if (half_period_ > 0) {
+      if (e.ax > half_period_) e.ax -= 2 * half_period_;
+      if (e.ax < -half_period_) e.ax += 2 * half_period_;
+      if (e.bx > half_period_) e.bx -= 2 * half_period_;
+      if (e.bx < -half_period_) e.bx += 2 * half_period_;
+    }
+    const double ea2 = e.ax * e.ax + e.ay * e.ay, eb2 = e.bx * e.bx + e.by * e.by;
+    // Samples per axis: the extent rounded to the nearest integer, where it
+    // is 1.5 or more.
+    e.na = ea2 >= 2.25 ? std::min(cap_, static_cast<int>(std::sqrt(ea2) + 0.5)) : 1;
+    e.nb = eb2 >= 2.25 ? std::min(cap_, static_cast<int>(std::sqrt(eb2) + 0.5)) : 1;
+    return e;
+  }
+
+  int RowRegion(int j) const {
+    const double t = grid_.t0 + (j + 0.5) * grid_.step;
+    return t < 0 ? 3 : t > 1 ? 4 : 0;
+  }
+
+  const FaceGrid& grid_;
+  Sampler<NC> sampler_;
+  PixelChain chain_;
+  double half_period_;
+  int cap_;
+  LatticeCoordinates lattice_;
+  int columns_;
+  std::vector<int> column_region_;
+  bool interior_ = true;  // every pixel column lies on the grid's face
+  std::vector<std::uint8_t> wide_;
+  Row rows_[3];
+};
+
+// Runs the chunks of `grid` on the workers: each finished chunk goes to
+// deliver(j0, j1, values) where `values` is `target(j0)` if that is not null,
+// else the worker's own buffer.
+template <typename Target, typename Deliver>
+void RunChunks(const RasterSource& source, const Body& body, const Mapping& mapping,
+               const FaceGrid& grid, const ResampleOptions& options, Target target,
+               Deliver deliver) {
+  const int nc = source.spec().channels;
+  const int chunks = (grid.height + kChunkRows - 1) / kChunkRows;
+  int threads = options.threads > 0 ? options.threads
+                                    : static_cast<int>(std::thread::hardware_concurrency());
+  threads = std::clamp(threads, 1, std::max(1, chunks));
+
+  std::atomic<int> next_chunk{0};
+  std::mutex error_mutex;
+  std::exception_ptr error;
+
+  auto work = [&](auto channels) {
+    constexpr int NC = decltype(channels)::value;
+    try {
+      ChunkResampler<NC> chunk(source, body, mapping, grid, options);
+      std::vector<float> own;
+      for (int c; (c = next_chunk.fetch_add(1)) < chunks;) {
+        const int j0 = c * kChunkRows, j1 = std::min(grid.height, j0 + kChunkRows);
+        float* values = target(j0);
+        if (!values) {
+          own.resize(static_cast<std::size_t>(kChunkRows) * grid.width * NC);
+          values = own.data();
+        }
+        chunk.Run(j0, j1, values);
+        deliver(j0, j1, static_cast<const float*>(values));
+      }
+    } catch (...) {
+      std::lock_guard lock(error_mutex);
+      if (!error) error = std::current_exception();
+      next_chunk = chunks;  // stop the others
+    }
+  };
+  auto run = [&] {
+    switch (nc) {
+      case 1: work(std::integral_constant<int, 1>{}); break;
+      case 2: work(std::integral_constant<int, 2>{}); break;
+      case 3: work(std::integral_constant<int, 3>{}); break;
+      default: work(std::integral_constant<int, 4>{}); break;
+    }
+  };
+  if (threads == 1) {
+    run();
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < threads; ++t) pool.emplace_back(run);
+    for (auto& th : pool) th.join();
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace
@@ -395,143 +1067,17 @@ std::optional<ResampleFilter> ParseResampleFilter(std::string_view name) {
 
 void Resample(const RasterSource& source, const Body& body, const Mapping& mapping,
               const FaceGrid& grid, const ResampleOptions& options, float* out) {
-  const int nc = source.spec().channels;
-  const bool alpha = source.spec().has_alpha();
-  const int chunks = (grid.height + kChunkRows - 1) / kChunkRows;
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::clamp(threads, 1, std::max(1, chunks));
-  const int cap = std::max(1, options.max_supersample);
-  const float kNaN = std::numeric_limits<float>::quiet_NaN();
+  const std::size_t row_floats = static_cast<std::size_t>(grid.width) * source.spec().channels;
+  RunChunks(
+      source, body, mapping, grid, options, [&](int j0) { return out + j0 * row_floats; },
+      [](int, int, const float*) {});
+}
 
-  std::atomic<int> next_chunk{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;
-
-  auto work = [&](auto channels) {
-    constexpr int NC = decltype(channels)::value;
-    try {
-      Sampler<NC> sampler(source, body, mapping, options.filter);
-      const double half_period = sampler.period() / 2.0;
-      const int w = grid.width;
-      // Pixel coordinates of pixel centres on a lattice one wider than the
-      // chunk on every side (columns -1..w, rows j0-1..j1), for the
-      // differences that give each pixel's footprint.
-      const int lw = w + 2;
-      std::vector<double> xs(static_cast<std::size_t>(kChunkRows + 2) * lw);
-      std::vector<double> ys(xs.size());
-      std::vector<char> known;
-      float value[4], sub[4];
-      // Which face region a lattice point lies in: the grid's face (0), past
-      // one of its edges (1..4), or past a corner (-1, where only three faces
-      // meet and UnfoldAdjusted clamps).
-      std::vector<int> column_region(static_cast<std::size_t>(w) + 1);
-      for (int i = 0; i <= w; ++i) {
-        const double s = grid.s0 + (i + 0.5) * grid.step;
-        column_region[i] = s < 0 ? 1 : s > 1 ? 2 : 0;
-      }
-      auto row_region = [&](int j) {
-        const double t = grid.t0 + (j + 0.5) * grid.step;
-        return t < 0 ? 3 : t > 1 ? 4 : 0;
-      };
-      auto region = [&](int i, int rt) {
-        const int rs = column_region[i];
-        return rs && rt ? -1 : rs + rt;
-      };
-      for (int chunk; (chunk = next_chunk.fetch_add(1)) < chunks;) {
-        const int j0 = chunk * kChunkRows, j1 = std::min(grid.height, j0 + kChunkRows);
-        for (int j = j0 - 1; j <= j1; ++j) {
-          const std::size_t k = static_cast<std::size_t>(j - j0 + 1) * lw;
-          PixelCoordinateRow(sampler, grid.face, grid.s0 - 0.5 * grid.step, grid.step,
-                             grid.t0 + (j + 0.5) * grid.step, lw, 2 * half_period,
-                             options.max_coordinate_error, &xs[k], &ys[k], known);
-        }
-        for (int j = j0; j < j1; ++j) {
-          float* row = out + static_cast<std::size_t>(j) * w * nc;
-          const int rt_here = row_region(j), rt_next = row_region(j + 1);
-          for (int i = 0; i < w; ++i) {
-            const std::size_t k = static_cast<std::size_t>(j - j0 + 1) * lw + (i + 1);
-            // The pixel's extent in input pixels along its two axes, from
-            // the difference to the next pixel centre, or to the previous one
-            // where the next lies on another face (so that a border pixel
-            // and the neighbouring face's own pixel get the same footprint).
-            const int here = region(i, rt_here);
-            const bool fwd_a = region(i + 1, rt_here) == here && here >= 0;
-            const bool fwd_b = region(i, rt_next) == here && here >= 0;
-            const std::size_t ka = fwd_a ? k + 1 : k - 1, kb = fwd_b ? k + lw : k - lw;
-            const double sa = fwd_a ? 1 : -1, sb = fwd_b ? 1 : -1;
-            double ax = sa * (xs[ka] - xs[k]), bx = sb * (xs[kb] - xs[k]);
-            if (half_period > 0) {
-              if (ax > half_period) ax -= 2 * half_period;
-              if (ax < -half_period) ax += 2 * half_period;
-              if (bx > half_period) bx -= 2 * half_period;
-              if (bx < -half_period) bx += 2 * half_period;
-            }
-            const double ay0 = sa * (ys[ka] - ys[k]), by0 = sb * (ys[kb] - ys[k]);
-            const double ea2 = ax * ax + ay0 * ay0, eb2 = bx * bx + by0 * by0;
-            // Samples per axis: the extent rounded to the nearest integer.
-            int na = 1, nb = 1;
-            if (ea2 >= 2.25) na = std::min(cap, static_cast<int>(std::sqrt(ea2) + 0.5));
-            if (eb2 >= 2.25) nb = std::min(cap, static_cast<int>(std::sqrt(eb2) + 0.5));
-            float* px = row + static_cast<std::size_t>(i) * nc;
-            bool valid = false;
-            if (na == 1 && nb == 1) {
-              valid = sampler.Sample(xs[k], ys[k], value);
-            } else {
-              // Box filter over the footprint: the mean of na x nb samples.
-              double acc[4] = {0, 0, 0, 0};
-              int count = 0;
-              const double ay = ay0, by = by0;
-              for (int b = 0; b < nb; ++b) {
-                const double fb = (b + 0.5) / nb - 0.5;
-                for (int a = 0; a < na; ++a) {
-                  const double fa = (a + 0.5) / na - 0.5;
-                  const double x = xs[k] + fa * ax + fb * bx, y = ys[k] + fa * ay + fb * by;
-                  if (!sampler.Sample(x, y, sub)) continue;
-                  for (int c = 0; c < nc; ++c) acc[c] += sub[c];
-                  ++count;
-                }
-              }
-              valid = count > 0;
-              for (int c = 0; c < nc; ++c) value[c] = static_cast<float>(acc[c] / std::max(count, 1));
-            }
-            if (!valid) {
-              std::fill(px, px + nc, kNaN);
-              continue;
-            }
-            if (alpha) {  // un-premultiply colour
-              const float a = value[nc - 1];
-              for (int c = 0; c < nc - 1; ++c) px[c] = a > 0 ? value[c] / a : 0.0f;
-              px[nc - 1] = a;
-            } else {
-              std::copy(value, value + nc, px);
-            }
-          }
-        }
-      }
-    } catch (...) {
-      std::lock_guard lock(error_mutex);
-      if (!error) error = std::current_exception();
-      next_chunk = chunks;  // stop the others
-    }
-  };
-
-  auto run = [&] {
-    switch (nc) {
-      case 1: work(std::integral_constant<int, 1>{}); break;
-      case 2: work(std::integral_constant<int, 2>{}); break;
-      case 3: work(std::integral_constant<int, 3>{}); break;
-      default: work(std::integral_constant<int, 4>{}); break;
-    }
-  };
-  if (threads == 1) {
-    run();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(run);
-    for (auto& th : pool) th.join();
-  }
-  if (error) std::rethrow_exception(error);
+void ResampleRows(const RasterSource& source, const Body& body, const Mapping& mapping,
+                  const FaceGrid& grid, const ResampleOptions& options, const ResampleSink& sink) {
+  RunChunks(
+      source, body, mapping, grid, options, [](int) -> float* { return nullptr; },
+      [&](int j0, int j1, const float* values) { sink(j0, j1, values); });
 }
 
 std::vector<float> Resample(const RasterSource& source, const Body& body, const Mapping& mapping,

@@ -3,11 +3,14 @@
 #include <unistd.h>
 
 #include <chrono>
-#include <future>
-#include <memory>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <vector>
 
 #include "cli_util.h"
 #include "planet/image_io.h"
@@ -17,6 +20,51 @@ namespace planet::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Hands bands of rows, which the resampling workers finish in any order, to
+// an ImageWriter in order: a band that comes early waits (in its buffer)
+// until the rows before it are written. Buffers are reused.
+class OrderedRows {
+ public:
+  // Starts a new image at row 0.
+  void Start(ImageWriter& writer) {
+    std::lock_guard lock(mutex_);
+    writer_ = &writer;
+    next_ = 0;
+    for (auto& [row, band] : pending_) spare_.push_back(std::move(band.bytes));
+    pending_.clear();
+  }
+  // A buffer for a band (empty; its capacity kept from earlier bands).
+  std::vector<std::uint8_t> TakeBuffer() {
+    std::lock_guard lock(mutex_);
+    if (spare_.empty()) return {};
+    std::vector<std::uint8_t> b = std::move(spare_.back());
+    spare_.pop_back();
+    return b;
+  }
+  // Rows [y0, y1) of the image, encoded; called from any thread.
+  void Put(int y0, int y1, std::vector<std::uint8_t> band) {
+    std::lock_guard lock(mutex_);
+    pending_.emplace(y0, Band{y1, std::move(band)});
+    for (auto it = pending_.find(next_); it != pending_.end(); it = pending_.find(next_)) {
+      writer_->WriteRows(it->first, it->second.end, it->second.bytes.data());
+      next_ = it->second.end;
+      spare_.push_back(std::move(it->second.bytes));
+      pending_.erase(it);
+    }
+  }
+
+ private:
+  struct Band {
+    int end;
+    std::vector<std::uint8_t> bytes;
+  };
+  std::mutex mutex_;
+  ImageWriter* writer_ = nullptr;
+  int next_ = 0;
+  std::map<int, Band> pending_;
+  std::vector<std::vector<std::uint8_t>> spare_;
+};
 
 struct FacesOptions {
   std::string input;
@@ -78,41 +126,32 @@ int RunFaces(const FacesOptions& o) {
     ro.max_coordinate_error = o.max_error;
     const bool terminal = isatty(2);
     const auto start = std::chrono::steady_clock::now();
-    // Each face is resampled in bands of rows; band k is encoded and
-    // written on another thread while band k + 1 is resampled, so memory
-    // holds two bands, not whole faces.
-    constexpr int kBandRows = 128;
-    const int band_rows = std::min(kBandRows, o.size);
-    const std::size_t band_count = static_cast<std::size_t>(o.size) * band_rows * spec.channels;
-    std::vector<float> bands[2] = {std::vector<float>(band_count), std::vector<float>(band_count)};
+    // Each face is resampled in chunks of rows on the worker threads, which
+    // also encode them; the chunks are written in order as they complete,
+    // so memory holds a few chunks, not whole faces.
+    const int out_channels = raster.imagery ? 4 : spec.channels;
+    const std::size_t pixel_bytes = raster.imagery ? 4 : sizeof(float) * spec.channels;
+    OrderedRows ordered;
     for (Face face = 0; face < kFaceCount; ++face) {
       if (terminal) std::fprintf(stderr, "\rresampling face %d/6", face + 1);
       const std::string path =
           (partial / ("face-" + std::to_string(face) + "." + o.format)).string();
-      ImageWriter writer(path, o.size, o.size, raster.imagery ? 4 : spec.channels,
+      ImageWriter writer(path, o.size, o.size, out_channels,
                          raster.imagery ? ImageWriter::Sample::kUInt8 : ImageWriter::Sample::kFloat32);
-      std::future<void> writing;
-      for (int y0 = 0, band = 0; y0 < o.size; y0 += band_rows, ++band) {
-        const int y1 = std::min(o.size, y0 + band_rows);
-        FaceGrid grid = FaceGrid::WholeFace(face, o.size);
-        grid.t0 = y0 * grid.step;
-        grid.height = y1 - y0;
-        std::vector<float>& values = bands[band % 2];
-        Resample(*raster.source, body, mapping, grid, ro, values.data());
-        if (writing.valid()) writing.get();
-        writing = std::async(std::launch::async, [&, y0, y1, band] {
-          const std::vector<float>& v = bands[band % 2];
-          const std::size_t n = static_cast<std::size_t>(o.size) * (y1 - y0) * spec.channels;
-          if (raster.imagery) {
-            const std::vector<std::uint8_t> rgba =
-                EncodeRgba8(std::span<const float>(v.data(), n), spec.channels, spec.srgb);
-            writer.WriteRows(y0, y1, rgba.data());
-          } else {
-            writer.WriteRows(y0, y1, v.data());
-          }
-        });
-      }
-      writing.get();
+      ordered.Start(writer);
+      ResampleRows(*raster.source, body, mapping, FaceGrid::WholeFace(face, o.size), ro,
+                   [&](int y0, int y1, const float* values) {
+                     const std::size_t pixels = static_cast<std::size_t>(o.size) * (y1 - y0);
+                     std::vector<std::uint8_t> band = ordered.TakeBuffer();
+                     band.resize(pixels * pixel_bytes);
+                     if (raster.imagery) {
+                       EncodeRgba8(std::span<const float>(values, pixels * spec.channels),
+                                   spec.channels, spec.srgb, band.data());
+                     } else {
+                       std::memcpy(band.data(), values, band.size());
+                     }
+                     ordered.Put(y0, y1, std::move(band));
+                   });
       writer.Commit();
     }
     const double seconds =

@@ -24,6 +24,9 @@ std::uint8_t LinearToSrgb8(float linear);
 /// colour sRGB-encoded (or, when `srgb` is false, scaled linearly by 255),
 /// no data transparent black.
 std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channels, bool srgb);
+/// EncodeRgba8 into out[0 .. 4 * pixels) (caller's memory, so that buffers
+/// can be reused).
+void EncodeRgba8(std::span<const float> values, int channels, bool srgb, std::uint8_t* out);
 
 /// Writes `width` x `height` float32 samples of `channels` channels to a TIFF
 /// (NaN kept as the no-data value), atomically. Throws std::runtime_error
@@ -42,7 +45,10 @@ void WritePng8(const std::string& path, int width, int height, int channels,
 
 /// Writes an image row band by row band (so that no whole image need be in
 /// memory), to a temporary file that Commit() renames into place; destroyed
-/// without Commit(), it removes the temporary file.
+/// without Commit(), it removes the temporary file. TIFFs are uncompressed,
+/// in strips of 32 rows (bands that are whole strips are written without a
+/// copy), alpha unassociated (colour not premultiplied); PNGs use zlib
+/// level 1.
 class ImageWriter {
  public:
   enum class Sample { kUInt8, kFloat32 };
@@ -54,7 +60,8 @@ class ImageWriter {
   ImageWriter& operator=(const ImageWriter&) = delete;
 
   /// Writes rows [y0, y1) from `data` (interleaved, rows top to bottom);
-  /// bands must come in order. Throws std::runtime_error.
+  /// bands must come in order (y0 = the previous call's y1). Not
+  /// thread-safe. Throws std::runtime_error.
   void WriteRows(int y0, int y1, const void* data);
   /// Finishes the file and renames it into place. Throws std::runtime_error.
   void Commit();

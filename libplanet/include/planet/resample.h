@@ -5,13 +5,23 @@
 // tile borders) -> Mapping::Inverse -> standard (u, v) -> direction -> Body
 // -> geodetic (lat, lon) -> raster pixel coordinates -> a filtered value.
 //
-// Coordinates. The chain runs exactly at both ends and the middle of runs of
-// 64 output pixels along each row; in between, input coordinates follow the
-// quadratic through those three points where the exact chain at the run's
-// quarter points agrees with it within half of
+// Coordinates. Output rows are worked in chunks of 64; a chunk's pixel
+// centres are covered by cells at most 64 columns wide that never straddle
+// the face's edges, middle lines or diagonals (where the coordinates have
+// kinks: QSC's, Everitt's |w|). In a cell, input coordinates follow the
+// biquadratic through the exact chain at its corners, edge midpoints and
+// centre where the exact chain at the 16 other points of the 5 x 5 grid of
+// its halves and quarters agrees with it within half of
 // ResampleOptions::max_coordinate_error (0.01 input pixel by default; the
-// half leaves room for the residual between the check points); otherwise each half is treated alike, down
-// to runs of 4 computed exactly (near the poles, at QSC's kinks, ...).
+// half leaves room for the residual between the check points); otherwise the
+// cell splits into four, down to cells under 8 pixels a side, whose rows
+// interpolate along the row alone: the exact chain at both ends and the
+// middle of runs of 64 pixels and the quadratic through them where the
+// quarter points agree with it (likewise within half the error), else each
+// half alike, down to runs of 4 computed exactly (near the poles, ...).
+// Cells past a face edge (tile borders) go row by row at once; cells crossing
+// a diagonal split until only a strip of small cells along it goes row by
+// row. So the exact chain runs about 25 times per 64 x 65 pixels.
 //
 // Filtering. Where an output pixel covers less than 1.5 input pixels along
 // both of its axes, the value is the chosen point filter at the pixel centre.
@@ -34,6 +44,7 @@
 // output. Output is identical whatever the thread count.
 #pragma once
 
+#include <functional>
 #include <optional>
 #include <string_view>
 #include <vector>
@@ -85,6 +96,21 @@ struct ResampleOptions {
 /// through `mapping` on `body`. Throws InputError if the raster cannot be read.
 void Resample(const RasterSource& source, const Body& body, const Mapping& mapping,
               const FaceGrid& grid, const ResampleOptions& options, float* out);
+
+/// Receives finished rows [row0, row1) of a grid from ResampleRows: `values`
+/// holds (row1 - row0) * width * channels floats laid out as Resample's
+/// `out` (row row0 first), valid only during the call. Called from the
+/// worker threads, several at once and in no particular order; every row
+/// comes exactly once. An exception thrown here stops the resampling and is
+/// rethrown by ResampleRows.
+using ResampleSink = std::function<void(int row0, int row1, const float* values)>;
+
+/// Resample, handing the rows to `sink` as they are finished instead of
+/// filling one buffer (so that a whole face need never be in memory, and the
+/// caller can encode them on the worker threads). The values are those
+/// Resample gives.
+void ResampleRows(const RasterSource& source, const Body& body, const Mapping& mapping,
+                  const FaceGrid& grid, const ResampleOptions& options, const ResampleSink& sink);
 
 /// Convenience: the result as a vector.
 std::vector<float> Resample(const RasterSource& source, const Body& body,
