@@ -1,7 +1,10 @@
 #include "planet/raster.h"
 
 #include <OpenImageIO/imageio.h>
+#include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
+#include <tiffio.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -31,6 +34,161 @@ constexpr long long kMaxPixels = 1LL << 41;
 
 // sRGB transfer function, decoded to linear light.
 float SrgbToLinear(float c) { return static_cast<float>(detail::SrgbToLinear(c)); }
+
+// The pixels of an uncompressed TIFF, read in place: the file mapped into
+// memory (so that blocks cost neither a copy nor fresh memory, whose first
+// touch is slow), and where each block's pixels start.
+class MappedPixels {
+ public:
+  ~MappedPixels() {
+    if (base_) munmap(const_cast<unsigned char*>(base_), size_);
+  }
+  MappedPixels(const MappedPixels&) = delete;
+  MappedPixels& operator=(const MappedPixels&) = delete;
+
+  // The layout of `path` when its pixels can be read in place as blocks of
+  // `block` pixels a side (uncompressed, one plane of interleaved channels
+  // of spec's sample type in native byte order, minisblack or RGB, tiles of
+  // block x block pixels or strips that follow each other in the file, all
+  // inside it); null otherwise.
+  static std::shared_ptr<const MappedPixels> Map(const std::string& path, const RasterSpec& spec,
+                                                 int block) {
+    if (spec.type == SampleType::kFloat64) return nullptr;
+    struct TiffCloser {
+      void operator()(TIFF* t) const { TIFFClose(t); }
+    };
+    std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(path.c_str(), "rm"));  // m: no libtiff map
+    if (!tif) return nullptr;
+    TIFF* t = tif.get();
+    std::uint16_t compression = 0, planar = PLANARCONFIG_CONTIG, bits = 0, format = SAMPLEFORMAT_UINT,
+                  photometric = 0, spp = 0;
+    std::uint32_t w = 0, h = 0;
+    TIFFGetFieldDefaulted(t, TIFFTAG_COMPRESSION, &compression);
+    TIFFGetFieldDefaulted(t, TIFFTAG_PLANARCONFIG, &planar);
+    TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
+    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
+    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &spp);
+    TIFFGetField(t, TIFFTAG_PHOTOMETRIC, &photometric);
+    TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w);
+    TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h);
+    const std::size_t sample = spec.type == SampleType::kUInt8 ? 1 : spec.type == SampleType::kFloat32 ? 4 : 2;
+    const std::uint16_t want_format = spec.type == SampleType::kFloat32 ? SAMPLEFORMAT_IEEEFP
+                                      : spec.type == SampleType::kInt16 ? SAMPLEFORMAT_INT
+                                                                        : SAMPLEFORMAT_UINT;
+    const bool photometric_ok = (photometric == PHOTOMETRIC_MINISBLACK && spp <= 2) ||
+                                (photometric == PHOTOMETRIC_RGB && spp >= 3);
+    if (compression != COMPRESSION_NONE || (planar != PLANARCONFIG_CONTIG && spp > 1) ||
+        bits != 8 * sample || format != want_format || !photometric_ok ||
+        spp != spec.channels || static_cast<int>(w) != spec.width ||
+        static_cast<int>(h) != spec.height || (sample > 1 && TIFFIsByteSwapped(t))) {
+      return nullptr;
+    }
+    std::shared_ptr<MappedPixels> m(new MappedPixels());
+    m->pixel_ = sample * spp;
+    struct stat st {};
+    const int fd = ::open(path.c_str(), O_RDONLY);
+    if (fd < 0) return nullptr;
+    if (fstat(fd, &st) != 0 || st.st_size <= 0) {
+      ::close(fd);
+      return nullptr;
+    }
+    const std::uint64_t file_size = static_cast<std::uint64_t>(st.st_size);
+    std::uint64_t* offsets = nullptr;
+    std::uint64_t* counts = nullptr;
+    if (TIFFIsTiled(t)) {
+      std::uint32_t tw = 0, th = 0;
+      TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
+      TIFFGetField(t, TIFFTAG_TILELENGTH, &th);
+      if (static_cast<int>(tw) != block || static_cast<int>(th) != block ||
+          !TIFFGetField(t, TIFFTAG_TILEOFFSETS, &offsets) ||
+          !TIFFGetField(t, TIFFTAG_TILEBYTECOUNTS, &counts)) {
+        ::close(fd);
+        return nullptr;
+      }
+      m->tiled_ = true;
+      m->row_bytes_ = tw * m->pixel_;
+      m->tiles_across_ = (w + tw - 1) / tw;
+      const std::uint64_t tile_bytes = static_cast<std::uint64_t>(m->row_bytes_) * th;
+      const std::uint32_t n = TIFFNumberOfTiles(t);
+      m->offsets_.assign(offsets, offsets + n);
+      for (std::uint32_t k = 0; k < n; ++k) {
+        if (counts[k] < tile_bytes || offsets[k] == 0 || offsets[k] + tile_bytes > file_size) {
+          ::close(fd);
+          return nullptr;
+        }
+      }
+    } else {
+      std::uint32_t rows = 0;
+      TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rows);
+      rows = std::min(rows, h);
+      if (rows == 0 || !TIFFGetField(t, TIFFTAG_STRIPOFFSETS, &offsets) ||
+          !TIFFGetField(t, TIFFTAG_STRIPBYTECOUNTS, &counts)) {
+        ::close(fd);
+        return nullptr;
+      }
+      // Every strip right after the one before: the image is one array.
+      m->row_bytes_ = static_cast<std::size_t>(w) * m->pixel_;
+      const std::uint32_t n = TIFFNumberOfStrips(t);
+      const std::uint64_t strip_bytes = static_cast<std::uint64_t>(m->row_bytes_) * rows;
+      m->origin_ = offsets[0];
+      for (std::uint32_t k = 0; k < n; ++k) {
+        const std::uint64_t rows_here = std::min<std::uint64_t>(rows, h - std::uint64_t{k} * rows);
+        if (offsets[k] != m->origin_ + k * strip_bytes || counts[k] < rows_here * m->row_bytes_) {
+          ::close(fd);
+          return nullptr;
+        }
+      }
+      if (m->origin_ == 0 || m->origin_ + static_cast<std::uint64_t>(m->row_bytes_) * h > file_size) {
+        ::close(fd);
+        return nullptr;
+      }
+    }
+    void* base = mmap(nullptr, file_size, PROT_READ, MAP_PRIVATE, fd, 0);
+    ::close(fd);
+    if (base == MAP_FAILED) return nullptr;
+    m->base_ = static_cast<const unsigned char*>(base);
+    m->size_ = file_size;
+    return m;
+  }
+
+  bool tiled() const { return tiled_; }
+  // Bytes from one row of a block to the next.
+  std::size_t row_bytes() const { return row_bytes_; }
+  // Where block (bx, by) of a tiled file starts, and its bytes.
+  std::uint64_t TileOffset(int bx, int by) const {
+    return offsets_[static_cast<std::size_t>(by) * tiles_across_ + bx];
+  }
+  // Where pixel (x, y) of a striped file is.
+  std::uint64_t PixelOffset(int x, int y) const {
+    return origin_ + static_cast<std::uint64_t>(y) * row_bytes_ + static_cast<std::uint64_t>(x) * pixel_;
+  }
+  const unsigned char* At(std::uint64_t offset) const { return base_ + offset; }
+  // Drops the pages wholly inside [offset, offset + n) from this process
+  // (they stay in the page cache: a later read maps them again).
+  void Release(std::uint64_t offset, std::uint64_t n) const {
+    const std::uint64_t page = static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
+    const std::uint64_t start = (offset + page - 1) / page * page, end = (offset + n) / page * page;
+    if (end > start) madvise(const_cast<unsigned char*>(base_) + start, end - start, MADV_DONTNEED);
+  }
+
+ private:
+  MappedPixels() = default;
+  const unsigned char* base_ = nullptr;
+  std::size_t size_ = 0;
+  bool tiled_ = false;
+  std::size_t pixel_ = 0, row_bytes_ = 0;
+  std::uint32_t tiles_across_ = 0;
+  std::vector<std::uint64_t> offsets_;
+  std::uint64_t origin_ = 0;
+};
+
+// Keeps a range of a MappedPixels mapped while blocks use it; releases its
+// pages when the last goes.
+struct MappedRange {
+  std::shared_ptr<const MappedPixels> map;
+  std::uint64_t offset = 0, bytes = 0;
+  ~MappedRange() { map->Release(offset, bytes); }
+};
 
 }  // namespace
 
@@ -102,12 +260,17 @@ struct RasterSource::Impl {
   std::size_t bytes = 0, budget = 0;
   RasterCacheStats stats;
 
+  // Uncompressed TIFFs: the file mapped, and (striped files) each band of
+  // block rows' range, shared by its blocks (guarded by cache_mutex).
+  std::shared_ptr<const MappedPixels> mapped;
+  std::vector<std::weak_ptr<MappedRange>> bands;
+
   void Insert(long long key, std::shared_ptr<const RasterBlock> block) {
     std::lock_guard lock(cache_mutex);
     if (blocks.count(key)) return;
     lru.push_front(key);
-    bytes += block->data.size();
-    stats.bytes_read += block->data.size();
+    bytes += block->bytes();
+    stats.bytes_read += block->bytes();
     ++stats.block_reads;
     blocks.emplace(key, Entry{std::move(block), lru.begin()});
     // Evict least recently used blocks, keeping at least the new one.
@@ -115,7 +278,7 @@ struct RasterSource::Impl {
       const long long old = lru.back();
       lru.pop_back();
       auto it = blocks.find(old);
-      bytes -= it->second.block->data.size();
+      bytes -= it->second.block->bytes();
       blocks.erase(it);
     }
     stats.peak_bytes = std::max(stats.peak_bytes, bytes);
@@ -291,6 +454,12 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
       std::has_single_bit(static_cast<unsigned>(spec.tile_width))) {
     source->block_size_ = spec.tile_width;
   }
+  if (spec.format == "tiff") {
+    impl.mapped = MappedPixels::Map(path, spec, source->block_size_);
+    if (impl.mapped && !impl.mapped->tiled()) {
+      impl.bands.resize((spec.height + source->block_size_ - 1) / source->block_size_);
+    }
+  }
   return source;
 }
 
@@ -306,6 +475,39 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
   const int bx = x / b, by = y / b;
   const long long key = static_cast<long long>(by) * columns + bx;
   if (auto hit = impl.Find(key)) return hit;
+
+  if (impl.mapped) {  // the file's bytes in place: no read, no copy
+    auto block = std::make_shared<RasterBlock>();
+    block->x0 = bx * b;
+    block->y0 = by * b;
+    block->width = std::min(b, spec_.width - block->x0);
+    block->height = std::min(b, spec_.height - block->y0);
+    block->channels = spec_.channels;
+    block->type = spec_.type;
+    block->stride = impl.mapped->row_bytes();
+    auto range = std::make_shared<MappedRange>();
+    if (impl.mapped->tiled()) {
+      range->map = impl.mapped;
+      range->offset = impl.mapped->TileOffset(bx, by);
+      range->bytes = block->stride * b;
+      block->pixels = impl.mapped->At(range->offset);
+      block->owner = std::move(range);
+    } else {
+      block->pixels = impl.mapped->At(impl.mapped->PixelOffset(block->x0, block->y0));
+      std::lock_guard lock(impl.cache_mutex);
+      std::shared_ptr<MappedRange> band = impl.bands[by].lock();
+      if (!band) {
+        band = std::move(range);
+        band->map = impl.mapped;
+        band->offset = impl.mapped->PixelOffset(0, block->y0);
+        band->bytes = static_cast<std::uint64_t>(block->stride) * block->height;
+        impl.bands[by] = band;
+      }
+      block->owner = std::move(band);
+    }
+    impl.Insert(key, block);
+    return block;
+  }
 
   std::lock_guard io(impl.io_mutex);
   if (auto hit = impl.Find(key)) return hit;  // another thread loaded it
@@ -368,6 +570,8 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
     block->height = h;
     block->channels = nc;
     block->type = stored;
+    block->pixels = block->data.data();
+    block->stride = static_cast<std::size_t>(w) * nc * sample;
     impl.Insert(key, block);
     return block;
   }
@@ -385,6 +589,8 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
     piece->type = stored;
     const std::size_t row_bytes = static_cast<std::size_t>(piece->width) * nc * sample;
     piece->data.resize(row_bytes * h);
+    piece->pixels = piece->data.data();
+    piece->stride = row_bytes;
     for (int row = 0; row < h; ++row) {
       std::memcpy(piece->data.data() + static_cast<std::size_t>(row) * row_bytes,
                   values.data() + (static_cast<std::size_t>(row) * w + (cx0 - x0)) * nc * sample,

@@ -648,8 +648,8 @@ class Sampler {
     bh_[0] = static_cast<unsigned>(b.height);
     bw_[1] = bw_[0] - 1;
     bh_[1] = bh_[0] - 1;
-    stride_ = static_cast<std::size_t>(b.width) * NC * b.sample_size();
-    base_ = b.data.data();
+    stride_ = b.stride;
+    base_ = b.pixels;
   }
   // The bytes of pixel (i, j) of the current block.
   template <Taps K>
@@ -835,6 +835,9 @@ class Sampler {
 };
 
 constexpr int kChunkRows = 64;
+// Rows ResampleRows hands to its sink at a time (a chunk in two bands, so
+// that the workers' buffers stay small).
+constexpr int kSinkRows = 32;
 
 // Resamples rows [j0, j1) of `grid` into out (rows j0.. at out[0]): one
 // worker's chunk.
@@ -866,8 +869,13 @@ class ChunkResampler {
     wide_.resize(grid.width);
   }
 
-  void Run(int j0, int j1, float* out) {
+  // Resamples rows [j0, j1) into `out`, which holds `band` rows: rows go
+  // to out in bands of that many, each handed to deliver(first, end, out)
+  // when complete.
+  template <typename Deliver>
+  void Run(int j0, int j1, float* out, int band, Deliver&& deliver) {
     const int w = grid_.width;
+    int band_start = j0;
     lattice_.Plan(j0 - 1, j1);
     // Coordinate rows j - 1, j, j + 1 in turn.
     Row* prev = &rows_[0];
@@ -877,7 +885,7 @@ class ChunkResampler {
     lattice_.Row(j0, cur->x.data(), cur->y.data());
     for (int j = j0; j < j1; ++j) {
       lattice_.Row(j + 1, next->x.data(), next->y.data());
-      float* row = out + static_cast<std::size_t>(j - j0) * w * NC;
+      float* row = out + static_cast<std::size_t>(j - band_start) * w * NC;
       const int rt = RowRegion(j), rt_next = RowRegion(j + 1);
       const double* x = cur->x.data() + 1;  // pixel i at x[i]
       const double* y = cur->y.data() + 1;
@@ -922,6 +930,10 @@ class ChunkResampler {
         sampler_.Footprint(x[end], y[end], e.ax, e.ay, e.bx, e.by, e.na, e.nb,
                            row + static_cast<std::size_t>(end) * NC);
         i = end + 1;
+      }
+      if (j + 1 - band_start == band || j + 1 == j1) {
+        deliver(band_start, j + 1, static_cast<const float*>(out));
+        band_start = j + 1;
       }
       Row* done = prev;
       prev = cur;
@@ -990,9 +1002,9 @@ class ChunkResampler {
   Row rows_[3];
 };
 
-// Runs the chunks of `grid` on the workers: each finished chunk goes to
-// deliver(j0, j1, values) where `values` is `target(j0)` if that is not null,
-// else the worker's own buffer.
+// Runs the chunks of `grid` on the workers: a chunk's rows go to target(j0)
+// where that is not null, else to the worker's own buffer, handed to
+// deliver(first, end, values) band by band.
 template <typename Target, typename Deliver>
 void RunChunks(const RasterSource& source, const Body& body, const Mapping& mapping,
                const FaceGrid& grid, const ResampleOptions& options, Target target,
@@ -1014,13 +1026,13 @@ void RunChunks(const RasterSource& source, const Body& body, const Mapping& mapp
       std::vector<float> own;
       for (int c; (c = next_chunk.fetch_add(1)) < chunks;) {
         const int j0 = c * kChunkRows, j1 = std::min(grid.height, j0 + kChunkRows);
-        float* values = target(j0);
-        if (!values) {
-          own.resize(static_cast<std::size_t>(kChunkRows) * grid.width * NC);
-          values = own.data();
+        if (float* values = target(j0)) {
+          chunk.Run(j0, j1, values, kChunkRows, [](int, int, const float*) {});
+        } else {
+          // Into this worker's buffer, handed over in bands of kSinkRows.
+          own.resize(static_cast<std::size_t>(kSinkRows) * grid.width * NC);
+          chunk.Run(j0, j1, own.data(), kSinkRows, deliver);
         }
-        chunk.Run(j0, j1, values);
-        deliver(j0, j1, static_cast<const float*>(values));
       }
     } catch (...) {
       std::lock_guard lock(error_mutex);
@@ -1070,7 +1082,7 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
   const std::size_t row_floats = static_cast<std::size_t>(grid.width) * source.spec().channels;
   RunChunks(
       source, body, mapping, grid, options, [&](int j0) { return out + j0 * row_floats; },
-      [](int, int, const float*) {});
+      [](int, int, const float*) {});  // never called: rows go straight to out
 }
 
 void ResampleRows(const RasterSource& source, const Body& body, const Mapping& mapping,

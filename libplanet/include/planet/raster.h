@@ -112,16 +112,25 @@ struct RasterOpenOptions {
 /// samples (float64 is narrowed to float32 on read), channel-interleaved,
 /// `width` x `height` pixels from (x0, y0). RasterSource::Decode turns a
 /// pixel into values; keeping the file's type keeps 8-bit imagery at a
-/// quarter of the memory float would take.
+/// quarter of the memory float would take. The samples are the block's own
+/// copy (`data`), or, for an uncompressed TIFF, the file's bytes in place
+/// (mapped into memory; `owner` keeps them mapped).
 struct RasterBlock {
   int x0 = 0, y0 = 0, width = 0, height = 0, channels = 0;
   SampleType type = SampleType::kUInt8;  ///< never kFloat64
-  std::vector<unsigned char> data;
+  std::vector<unsigned char> data;       ///< the samples when the block holds a copy
+  const unsigned char* pixels = nullptr;  ///< the bytes of pixel (x0, y0)
+  std::size_t stride = 0;                ///< bytes from one row of the block to the next
+  std::shared_ptr<const void> owner;     ///< what keeps `pixels` valid when not `data`
   std::size_t sample_size() const { return type == SampleType::kUInt8 ? 1 : type == SampleType::kFloat32 ? 4 : 2; }
+  /// Bytes of samples the block holds (what the cache budget counts).
+  std::size_t bytes() const {
+    return static_cast<std::size_t>(width) * height * channels * sample_size();
+  }
   /// The bytes of pixel (x, y), in raster pixel coordinates.
   const unsigned char* PixelBytes(int x, int y) const {
-    return data.data() +
-           (static_cast<std::size_t>(y - y0) * width + (x - x0)) * channels * sample_size();
+    return pixels + static_cast<std::size_t>(y - y0) * stride +
+           static_cast<std::size_t>(x - x0) * channels * sample_size();
   }
 };
 
