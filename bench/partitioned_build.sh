@@ -33,11 +33,13 @@ cd "$work"
 trap 'echo "failed: see $work/log.txt" >&2' ERR
 
 clean() { rm -rf "$1" "$1.partial" "$1.partitions"; }
-# `timed FILE command...`: GNU time's "wall rss_kb user sys" into FILE.
+# `timed FILE command...`: GNU time's "wall rss_kb user sys" into FILE,
+# the command's output onto the run's log.
 timed() {
   local file=$1
   shift
   /usr/bin/time -f "%e %M %U %S" -o "$file" "$@" >> "$file.log" 2>&1
+  cat "$file.log" >> "$mode.log"
 }
 build() { timed "$1" "$tool" build "$input" "${options[@]}" "${@:2}"; }
 # Sums the time files given: "steps(wall, ...) cpu rss_mb".
@@ -48,11 +50,10 @@ summary() {
 
 echo "| round | run | steps: wall s | run wall s | CPU s | peak RSS MB | identical |"
 echo "|---|---|---|---|---|---|---|"
-rm -f ./*.t ./*.t.log
 for round in $(seq 1 "$rounds"); do
   for mode in single n1 n2-sequential n2-concurrent; do
     clean "$mode"
-    rm -f ./*.t
+    rm -f ./*.t ./*.t.log "$mode.log"
     start=$(date +%s.%N)
     case $mode in
       single)
@@ -81,4 +82,6 @@ for round in $(seq 1 "$rounds"); do
 done
 echo
 echo "planet-tile's own lines of the last round:"
-cat ./*.t.log | grep -E '^(wrote|partition|time|merged)' | tail -n 16
+for mode in single n1 n2-sequential n2-concurrent; do
+  grep -h -E '^(wrote|partition|time|merged)' "$mode.log"
+done
