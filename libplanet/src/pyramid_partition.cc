@@ -270,7 +270,7 @@ void SaveInteriors(const fs::path& path, const detail::LevelWork& work,
   out.Commit();
 }
 
-// Reads a partition's interiors into `store` from slot `*slot` on,
+// Reads a partition's interiors into `store`, at slots keys.size() on,
 // appending their keys (which must follow `keys`' last in id order).
 void LoadInteriors(const fs::path& path, int level, int tile_size, int channels,
                    detail::InteriorStore& store, std::vector<TileKey>& keys) {

@@ -269,8 +269,9 @@ struct PartitionedBuildStatus {
 };
 
 /// Reads the state of the builds of `output` from the file system (cheap:
-/// no tile is read). Throws std::runtime_error when a done marker cannot be
-/// read.
+/// only directory entries; a partition is done when its done marker
+/// exists). Throws std::filesystem::filesystem_error when the partitions'
+/// directory cannot be listed.
 PartitionedBuildStatus ReadPartitionedBuildStatus(const std::string& output);
 
 /// A value read from a pyramid at a place.
