@@ -13,3 +13,7 @@ if(S2_LIBRARY AND S2_INCLUDE_DIR)
 else()
   message(WARNING "libs2 not found (libs2-dev): tile_bench is not built")
 endif()
+
+# Two pyramids tile by tile (bench/mosaic.sh): identical tiles, largest difference, gaps.
+add_executable(pyramid_diff pyramid_diff.cc)
+target_link_libraries(pyramid_diff PRIVATE planet::planet planet_warnings)

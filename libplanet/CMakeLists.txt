@@ -14,6 +14,9 @@ add_library(planet
   src/pyramid.cc
   src/pyramid_partition.cc
   src/pyramid_sample.cc
+  src/pyramid_mosaic.cc
+  src/mosaic.cc
+  src/vertical.cc
   src/tile_cache.cc
 )
 add_library(planet::planet ALIAS planet)

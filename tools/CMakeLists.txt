@@ -20,6 +20,7 @@ add_executable(planet-tile
   planet-tile/cmd_query.cc
   planet-tile/cmd_build.cc
   planet-tile/cmd_merge.cc
+  planet-tile/cmd_add.cc
   planet-tile/cmd_info.cc
   planet-tile/cmd_verify.cc
   planet-tile/cmd_sample.cc

@@ -135,6 +135,14 @@ std::string Crc32OfFile(const std::string& path, std::uint64_t* size) {
   return hex;
 }
 
+}  // namespace
+
+namespace detail {
+std::string FileCrc32(const std::string& path, std::uint64_t* size) { return Crc32OfFile(path, size); }
+}  // namespace detail
+
+namespace {
+
 using detail::LinearToSrgb;
 using detail::SrgbToLinear;
 
@@ -543,6 +551,11 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
     ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
       Scratch& s = scratch[w];
       const TileKey& key = keys[k];
+      if (c_.known_interior && c_.known_interior(key, s.interior.data())) {
+        store_interior(k, s);
+        if (resampling) report(true);
+        return;
+      }
       if (resampling && lossless && writer.Has(key)) {
         // A resume: a complete float32 tile holds its interior exactly.
         const auto bytes = writer.ReadStaged(key);
@@ -568,7 +581,11 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
         const FaceGrid grid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
         ResampleOptions ro = c_.resample;
         ro.threads = 1;
-        Resample(*c_.source, *c_.body, *c_.mapping, grid, ro, s.interior.data());
+        if (c_.resample_tile) {
+          c_.resample_tile(key, grid, s.interior.data());
+        } else {
+          Resample(*c_.source, *c_.body, *c_.mapping, grid, ro, s.interior.data());
+        }
         clk.resample.Add(t0);
         report(true);
       } else {
@@ -729,6 +746,13 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   const auto start = Clock::now();
   o.Validate();
   detail::BuildSetup setup = detail::PrepareBuild(source, body, mapping, o);
+  return detail::RunBuild(&source, body, mapping, o, std::move(setup), start);
+}
+
+namespace detail {
+
+BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping& mapping,
+                     const PyramidBuildOptions& o, BuildSetup setup, Clock::time_point start) {
   if (o.partition) return detail::BuildPartition(source, body, mapping, o, std::move(setup), start);
 
   BuildResult result;
@@ -801,7 +825,8 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   }
 
   detail::LevelContext context;
-  context.source = &source;
+  context.source = source;
+  context.resample_tile = setup.resample_tile;
   context.body = &body;
   context.mapping = &mapping;
   context.resample = o.resample;
@@ -837,6 +862,8 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   result.timings.wall = std::chrono::duration<double>(Clock::now() - start).count();
   return result;
 }
+
+}  // namespace detail
 
 // ---------------------------------------------------------------------------
 // Reading.
@@ -900,6 +927,21 @@ std::vector<VerifyFault> VerifyPyramid(const TileStore& store, std::size_t max_f
   try {
     expected = PyramidTiles(m.GetBody(), m.GetMapping(), Extent{m.west, m.south, m.east, m.north},
                             m.global, m.max_level);
+    if (!m.global && m.inputs.size() > 1) {
+      // A mosaic: the union of its inputs' tiles.
+      for (auto& level : expected) level.clear();
+      for (const ManifestInput& in : m.inputs) {
+        const auto tiles = PyramidTiles(m.GetBody(), m.GetMapping(),
+                                        Extent{in.west, in.south, in.east, in.north}, in.global,
+                                        m.max_level);
+        for (std::size_t l = 0; l < tiles.size(); ++l) {
+          std::vector<TileKey> merged;
+          std::set_union(expected[l].begin(), expected[l].end(), tiles[l].begin(), tiles[l].end(),
+                         std::back_inserter(merged));
+          expected[l].swap(merged);
+        }
+      }
+    }
   } catch (const std::exception& e) {
     fault(std::string("manifest: cannot list the tiles of its coverage: ") + e.what());
   }

@@ -32,7 +32,21 @@ struct BuildSetup {
   std::vector<std::vector<TileKey>> tiles;    ///< PyramidTiles: tiles[l] sorted by id
   PyramidManifest manifest;                   ///< all but the value range
   bool chosen_level = false;                  ///< L chosen by ChooseMaxLevel
+  /// Set: what resamples a deepest-level tile's interior (a mosaic's)
+  /// instead of Resample of the source.
+  std::function<void(const TileKey&, const FaceGrid&, float*)> resample_tile;
 };
+
+/// The CRC-32 (8 hex digits) and size of the file at `path`. Throws
+/// InputError when it cannot be read.
+std::string FileCrc32(const std::string& path, std::uint64_t* size);
+
+/// BuildPyramid after PrepareBuild: the staging, resume and level loop of a
+/// single-process build, or BuildPartition. `source` may be null when
+/// setup.resample_tile is set.
+BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping& mapping,
+                     const PyramidBuildOptions& options, BuildSetup setup,
+                     std::chrono::steady_clock::time_point start);
 
 /// Checks the input against the options (channels, kind) and derives the
 /// build's tiles and manifest (with the input's CRC-32). Throws InputError
@@ -94,6 +108,11 @@ struct LevelContext {
   std::size_t memory_budget = 0;         ///< per level, bytes (InteriorStore)
   std::filesystem::path temp_dir;        ///< for interiors past the budget
   std::function<void(const BuildProgress&)> progress;  ///< may be empty
+  /// Set: resamples a deepest-level interior instead of Resample(source).
+  std::function<void(const TileKey&, const FaceGrid&, float*)> resample_tile;
+  /// Set: gives the interior of a tile that is known already (true) instead
+  /// of resampling or mipping it (false: compute it).
+  std::function<bool(const TileKey&, float*)> known_interior;
 };
 
 /// The level loop (pyramid.h's header comment, steps 2 to 5): per level,
@@ -144,7 +163,7 @@ double FinishPyramid(PyramidManifest& manifest, TileWriter& writer,
 /// Builds partition `options.partition` of the build `setup` describes
 /// (pyramid_partition.cc); BuildPyramid's partitioned path. `start` is when
 /// BuildPyramid began.
-BuildResult BuildPartition(const RasterSource& source, const Body& body, const Mapping& mapping,
+BuildResult BuildPartition(const RasterSource* source, const Body& body, const Mapping& mapping,
                            const PyramidBuildOptions& options, BuildSetup setup,
                            std::chrono::steady_clock::time_point start);
 

@@ -468,7 +468,7 @@ int PartitionSetStatus::done_count() const {
 
 namespace detail {
 
-BuildResult BuildPartition(const RasterSource& source, const Body& body, const Mapping& mapping,
+BuildResult BuildPartition(const RasterSource* source, const Body& body, const Mapping& mapping,
                            const PyramidBuildOptions& o, BuildSetup setup,
                            Clock::time_point start) {
   const PyramidPartition part = *o.partition;
@@ -552,7 +552,8 @@ BuildResult BuildPartition(const RasterSource& source, const Body& body, const M
   auto writer = archive ? TileWriter::Create(o.store, setup.format, dir.string(), true)
                         : TileWriter::Create(o.store, setup.format, staging.string(), false);
   LevelContext context;
-  context.source = &source;
+  context.source = source;
+  context.resample_tile = setup.resample_tile;
   context.body = &body;
   context.mapping = &mapping;
   context.resample = o.resample;

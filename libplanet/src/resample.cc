@@ -577,6 +577,8 @@ class Sampler {
                  float* out) {
     (this->*footprint_)(x, y, ax, ay, bx, by, na, nb, out);
   }
+  // Valid samples of the last Footprint.
+  int last_valid() const { return last_valid_; }
 
  private:
   using RunFn = void (Sampler::*)(const double*, const double*, int, float*);
@@ -631,6 +633,7 @@ class Sampler {
     float value[NC];
     for (int c = 0; c < NC; ++c) value[c] = static_cast<float>(acc[c] / std::max(count, 1));
     Store(count > 0, value, out);
+    last_valid_ = count;
   }
 
   // Bytes of one sample as blocks store them for taps K.
@@ -826,6 +829,7 @@ class Sampler {
   const PixelDecoder& d_;
   RunFn run_ = nullptr;
   FootprintFn footprint_ = nullptr;
+  int last_valid_ = 0;
   // The current block of the fast paths (none at first: width 0).
   std::shared_ptr<const RasterBlock> current_;
   int bx0_ = 0, by0_ = 0;
@@ -872,6 +876,10 @@ class ChunkResampler {
   // Resamples rows [j0, j1) into `out`, which holds `band` rows: rows go
   // to out in bands of that many, each handed to deliver(first, end, out)
   // when complete.
+  // Where Run also writes each pixel's coverage (grid rows, from row 0);
+  // null: nowhere.
+  void set_coverage(float* coverage) { coverage_ = coverage; }
+
   template <typename Deliver>
   void Run(int j0, int j1, float* out, int band, Deliver&& deliver) {
     const int w = grid_.width;
@@ -924,11 +932,16 @@ class ChunkResampler {
         const auto* hit = static_cast<const std::uint8_t*>(std::memchr(wide + i, 1, w - i));
         const int end = hit ? static_cast<int>(hit - wide) : w;
         if (end > i) sampler_.PointRun(x + i, y + i, end - i, row + static_cast<std::size_t>(i) * NC);
+        float* cov = coverage_ ? coverage_ + static_cast<std::size_t>(j) * w : nullptr;
+        if (cov) {
+          for (int k = i; k < end; ++k) cov[k] = row[static_cast<std::size_t>(k) * NC] == row[static_cast<std::size_t>(k) * NC] ? 1.0f : 0.0f;
+        }
         if (end == w) break;
         const Extent e = FootprintOf(end, rt, rt_next, x, y, xn, yn, xp, yp);
         // Box filter over the footprint: the mean of na x nb samples.
         sampler_.Footprint(x[end], y[end], e.ax, e.ay, e.bx, e.by, e.na, e.nb,
                            row + static_cast<std::size_t>(end) * NC);
+        if (cov) cov[end] = static_cast<float>(sampler_.last_valid()) / static_cast<float>(e.na * e.nb);
         i = end + 1;
       }
       if (j + 1 - band_start == band || j + 1 == j1) {
@@ -998,6 +1011,7 @@ class ChunkResampler {
   int columns_;
   std::vector<int> column_region_;
   bool interior_ = true;  // every pixel column lies on the grid's face
+  float* coverage_ = nullptr;
   std::vector<std::uint8_t> wide_;
   Row rows_[3];
 };
@@ -1008,7 +1022,7 @@ class ChunkResampler {
 template <typename Target, typename Deliver>
 void RunChunks(const RasterSource& source, const Body& body, const Mapping& mapping,
                const FaceGrid& grid, const ResampleOptions& options, Target target,
-               Deliver deliver) {
+               Deliver deliver, float* coverage = nullptr) {
   const int nc = source.spec().channels;
   const int chunks = (grid.height + kChunkRows - 1) / kChunkRows;
   int threads = options.threads > 0 ? options.threads
@@ -1023,6 +1037,7 @@ void RunChunks(const RasterSource& source, const Body& body, const Mapping& mapp
     constexpr int NC = decltype(channels)::value;
     try {
       ChunkResampler<NC> chunk(source, body, mapping, grid, options);
+      chunk.set_coverage(coverage);
       std::vector<float> own;
       for (int c; (c = next_chunk.fetch_add(1)) < chunks;) {
         const int j0 = c * kChunkRows, j1 = std::min(grid.height, j0 + kChunkRows);
@@ -1083,6 +1098,15 @@ void Resample(const RasterSource& source, const Body& body, const Mapping& mappi
   RunChunks(
       source, body, mapping, grid, options, [&](int j0) { return out + j0 * row_floats; },
       [](int, int, const float*) {});  // never called: rows go straight to out
+}
+
+void ResampleCoverage(const RasterSource& source, const Body& body, const Mapping& mapping,
+                      const FaceGrid& grid, const ResampleOptions& options, float* out,
+                      float* coverage) {
+  const std::size_t row_floats = static_cast<std::size_t>(grid.width) * source.spec().channels;
+  RunChunks(
+      source, body, mapping, grid, options, [&](int j0) { return out + j0 * row_floats; },
+      [](int, int, const float*) {}, coverage);
 }
 
 void ResampleRows(const RasterSource& source, const Body& body, const Mapping& mapping,

@@ -597,6 +597,29 @@ std::string PyramidManifest::ToJson() const {
   j["levels"] = lv;
   j["tile_count"] = total_tiles();
   j["input"] = {{"name", input_name}, {"size", input_size}, {"crc32", input_crc32}};
+  if (!inputs.empty()) {
+    ordered_json in = ordered_json::array();
+    for (const ManifestInput& i : inputs) {
+      in.push_back({{"order", i.order},
+                    {"path", i.path},
+                    {"size", i.size},
+                    {"crc32", i.crc32},
+                    {"vertical", i.vertical},
+                    {"coverage",
+                     {{"global", i.global},
+                      {"west", i.west},
+                      {"south", i.south},
+                      {"east", i.east},
+                      {"north", i.north}}}});
+    }
+    j["inputs"] = in;
+    j["vertical"] = {{"datum", vertical},
+                     {"geoid", geoid_path.empty()
+                                   ? ordered_json()
+                                   : ordered_json{{"path", geoid_path},
+                                                  {"size", geoid_size},
+                                                  {"crc32", geoid_crc32}}}};
+  }
   j["build"] = ordered_json::parse(build_options);
   return j.dump(2) + "\n";
 }
@@ -660,6 +683,30 @@ PyramidManifest PyramidManifest::FromJson(std::string_view text, const std::stri
     m.input_size = j.at("input").at("size").get<std::uint64_t>();
     m.input_crc32 = j.at("input").at("crc32").get<std::string>();
     m.build_options = j.at("build").dump();
+    if (j.contains("inputs")) {
+      for (const auto& i : j.at("inputs")) {
+        ManifestInput in;
+        in.order = i.at("order").get<int>();
+        in.path = i.at("path").get<std::string>();
+        in.size = i.at("size").get<std::uint64_t>();
+        in.crc32 = i.at("crc32").get<std::string>();
+        in.vertical = i.at("vertical").get<std::string>();
+        const auto& ic = i.at("coverage");
+        in.global = ic.at("global").get<bool>();
+        in.west = ic.at("west").get<double>();
+        in.south = ic.at("south").get<double>();
+        in.east = ic.at("east").get<double>();
+        in.north = ic.at("north").get<double>();
+        m.inputs.push_back(std::move(in));
+      }
+      const auto& v = j.at("vertical");
+      m.vertical = v.at("datum").get<std::string>();
+      if (!v.at("geoid").is_null()) {
+        m.geoid_path = v["geoid"].at("path").get<std::string>();
+        m.geoid_size = v["geoid"].at("size").get<std::uint64_t>();
+        m.geoid_crc32 = v["geoid"].at("crc32").get<std::string>();
+      }
+    }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(what + ": missing or invalid field (" + e.what() + ")");
   }

@@ -3,6 +3,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 
 namespace planet::cli {
 
@@ -51,7 +52,7 @@ void AddRasterInputOptions(CLI::App& cmd, RasterInputOptions& o) {
                "Filter imagery's 8-bit sRGB codes as they are, not in linear light");
 }
 
-OpenedRaster OpenRasterInput(const std::string& path, const RasterInputOptions& o) {
+RasterOpenOptions MakeRasterOpenOptions(const RasterInputOptions& o) {
   RasterOpenOptions ro;
   if (o.global && !o.extent.empty()) throw UsageError("give --extent or --global, not both");
   if (o.global) ro.extent = Extent{};
@@ -74,11 +75,36 @@ OpenedRaster OpenRasterInput(const std::string& path, const RasterInputOptions& 
     throw UsageError("--kind must be auto, elevation or imagery, got '" + o.kind + "'");
   }
   ro.warn = [](const std::string& w) { std::fprintf(stderr, "planet-tile: warning: %s\n", w.c_str()); };
-  OpenedRaster r;
   ro.linear_light = !o.no_linear_light;
+  return ro;
+}
+
+OpenedRaster OpenRasterInput(const std::string& path, const RasterInputOptions& o) {
+  const RasterOpenOptions ro = MakeRasterOpenOptions(o);
+  OpenedRaster r;
   r.source = RasterSource::Open(path, ro);
   r.imagery = r.source->spec().imagery;
   return r;
+}
+
+std::vector<std::string> CollectInputs(const std::vector<std::string>& paths,
+                                       const std::string& list) {
+  std::vector<std::string> out = paths;
+  if (!list.empty()) {
+    std::ifstream in(list);
+    if (!in) throw UsageError("--inputs: cannot read the list file '" + list + "'");
+    std::size_t listed = 0;
+    for (std::string line; std::getline(in, line);) {
+      const auto first = line.find_first_not_of(" \t\r");
+      if (first == std::string::npos || line[first] == '#') continue;
+      const auto last = line.find_last_not_of(" \t\r");
+      out.push_back(line.substr(first, last - first + 1));
+      ++listed;
+    }
+    if (listed == 0) throw UsageError("--inputs: the list file '" + list + "' lists no inputs");
+  }
+  if (out.empty()) throw UsageError("no inputs: give input files or --inputs LIST");
+  return out;
 }
 
 std::optional<double> ParseDouble(std::string_view text) {

@@ -6,6 +6,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include <chrono>
 
@@ -33,6 +34,7 @@ void AddQueryCommand(CLI::App& app, Runner& run);
 void AddFacesCommand(CLI::App& app, Runner& run);
 void AddBuildCommand(CLI::App& app, Runner& run);
 void AddMergeCommand(CLI::App& app, Runner& run);
+void AddAddCommand(CLI::App& app, Runner& run);
 void AddInfoCommand(CLI::App& app, Runner& run);
 void AddVerifyCommand(CLI::App& app, Runner& run);
 void AddSampleCommand(CLI::App& app, Runner& run);
@@ -61,6 +63,18 @@ struct OpenedRaster {
   std::unique_ptr<RasterSource> source;
   bool imagery = false;  ///< 8-bit colour (or --kind imagery), else elevation
 };
+
+/// The RasterOpenOptions the options say (warnings to stderr). UsageError
+/// for inconsistent options.
+RasterOpenOptions MakeRasterOpenOptions(const RasterInputOptions& options);
+
+/// The inputs named on a command line: `paths`, then the lines of the file
+/// `list` (if not empty; one path per line, blank lines and lines starting
+/// with '#' skipped, surrounding spaces trimmed). UsageError naming the
+/// list file when it cannot be read or lists nothing, or when there are no
+/// inputs at all.
+std::vector<std::string> CollectInputs(const std::vector<std::string>& paths,
+                                       const std::string& list);
 
 /// Opens `path` as the options say. UsageError for inconsistent options;
 /// InputError (exit 1) for a bad file. Warnings go to stderr.

@@ -11,13 +11,20 @@
 #include <string>
 
 #include "cli_util.h"
+#include "planet/mosaic.h"
 #include "planet/pyramid.h"
 
 namespace planet::cli {
 namespace {
 
 struct BuildOptions {
-  std::string input, output;
+  std::vector<std::string> inputs;
+  std::string input_list;  ///< --inputs LIST
+  std::string output;
+  std::string priority = "later";
+  std::string vertical = "unspecified";
+  std::string output_vertical;  ///< empty: see ResolveOutputVertical
+  std::string geoid;
   std::string format = "directory";
   int tile_size = 256;
   int border = 1;
@@ -102,6 +109,17 @@ int RunStatus(const BuildOptions& o) {
   return all_done ? 0 : 3;
 }
 
+// The output datum: --output-vertical, else the inputs' declared datum.
+VerticalDatum OutputVertical(const BuildOptions& o, VerticalDatum input) {
+  if (o.output_vertical.empty()) return input;
+  const auto d = ParseVerticalDatum(o.output_vertical);
+  if (!d || *d == VerticalDatum::kUnspecified) {
+    throw UsageError("--output-vertical must be ellipsoid or geoid, got '" + o.output_vertical +
+                     "'");
+  }
+  return *d;
+}
+
 int RunBuild(const BuildOptions& o) {
   if (o.status) return RunStatus(o);
   PyramidBuildOptions po;
@@ -145,7 +163,6 @@ int RunBuild(const BuildOptions& o) {
   po.force = o.force;
   po.resume = o.resume;
   po.memory_budget = static_cast<std::size_t>(o.memory_mb) << 20;
-  po.input_path = o.input;
   // Checks that do not need the input first, so that a usage error never
   // waits for a large file.
   po.imagery = false;
@@ -158,10 +175,28 @@ int RunBuild(const BuildOptions& o) {
   }
   po.elevation_type = *type;
 
-  const OpenedRaster raster = OpenRasterInput(o.input, o.raster);
-  po.imagery = raster.imagery;
+  const std::vector<std::string> paths = CollectInputs(o.inputs, o.input_list);
+  const auto priority = ParseMosaicPriority(o.priority);
+  if (!priority) throw UsageError("--priority must be later or resolution, got '" + o.priority + "'");
+  const auto vertical = ParseVerticalDatum(o.vertical);
+  if (!vertical) {
+    throw UsageError("--vertical must be ellipsoid or geoid, got '" + o.vertical + "'");
+  }
+  MosaicOptions mo;
+  mo.raster = MakeRasterOpenOptions(o.raster);
+  mo.priority = *priority;
+  mo.output_vertical = OutputVertical(o, *vertical);
+  mo.geoid_path = o.geoid;
+  if (!o.geoid.empty() && VerticalShiftSign(*vertical, mo.output_vertical) == 0) {
+    throw UsageError("--geoid is used only to convert between --vertical and --output-vertical "
+                     "datums that differ");
+  }
+  std::vector<MosaicInput> inputs;
+  for (const std::string& p : paths) inputs.push_back({p, *vertical});
+  const std::unique_ptr<RasterMosaic> mosaic = RasterMosaic::Open(inputs, mo);
+  po.imagery = mosaic->imagery();
   if (po.imagery && o.data_type != "float32") {
-    throw UsageError("--data-type applies to elevation; '" + o.input + "' is imagery");
+    throw UsageError("--data-type applies to elevation; '" + paths.front() + "' is imagery");
   }
   if (o.tile_format == "auto") {
     po.encoding = po.imagery || *type == TileDataType::kInt16 ? TileEncoding::kPng
@@ -175,7 +210,7 @@ int RunBuild(const BuildOptions& o) {
     throw UsageError(e.what());
   }
   if (!po.max_level) {
-    const RasterSpec& spec = raster.source->spec();
+    const RasterSpec& spec = mosaic->info(mosaic->finest()).spec;
     const int level = ChooseMaxLevel(spec.geo, mapping, o.tile_size);
     const double km = body.equatorial_radius() / 1000;
     std::printf("max level %d (chosen: input pixels %.3g km, level %d pixels at most %.3g km; "
@@ -188,7 +223,7 @@ int RunBuild(const BuildOptions& o) {
   if (isatty(2)) po.progress = [&line](const BuildProgress& p) { line(p); };
   BuildResult r;
   try {
-    r = BuildPyramid(*raster.source, body, mapping, po);
+    r = BuildPyramid(*mosaic, body, mapping, po);
   } catch (const std::invalid_argument& e) {
     throw UsageError(e.what());
   }
@@ -221,7 +256,8 @@ int RunBuild(const BuildOptions& o) {
     }
     std::printf("when all %d are done (planet-tile build %s -o %s --status): planet-tile merge "
                 "-o %s\n",
-                p.count, o.input.c_str(), o.output.c_str(), o.output.c_str());
+                p.count, paths.size() == 1 ? paths.front().c_str() : "INPUTS...", o.output.c_str(),
+                o.output.c_str());
     return 0;
   }
   if (r.already_complete) {
@@ -230,6 +266,9 @@ int RunBuild(const BuildOptions& o) {
     return 0;
   }
   const BuildTimings& t = r.timings;
+  if (paths.size() > 1) {
+    std::printf("%zu inputs (priority: %s)\n", paths.size(), MosaicPriorityName(*priority));
+  }
   std::printf("wrote %s pyramid %s: levels 0..%d, %llu tiles of %d+2x%d px (%s, %s), "
               "%llu written, %llu kept from the interrupted build\n",
               StoreFormatName(po.store), o.output.c_str(), m.max_level,
@@ -254,8 +293,23 @@ void AddBuildCommand(CLI::App& app, Runner& run) {
       "build",
       "Build a pyramid: per cube face a mipmap quadtree of tiles with borders copied from "
       "their neighbours (seamless across cube edges), as a directory or a SQLite archive");
-  cmd->add_option("input", o->input, "Input raster (GeoTIFF, or an image with --extent/--global)")
-      ->required();
+  cmd->add_option("inputs", o->inputs,
+                  "Input rasters (GeoTIFF, or images with --extent/--global); where they overlap "
+                  "later ones win (see --priority)");
+  cmd->add_option("--inputs", o->input_list,
+                  "A file listing input rasters, one path per line (after those given as "
+                  "arguments)");
+  cmd->add_option("--priority", o->priority,
+                  "Where inputs overlap: later (later inputs win) or resolution (the finest wins)")
+      ->capture_default_str();
+  cmd->add_option("--vertical", o->vertical,
+                  "Vertical datum of the elevation inputs: ellipsoid or geoid (orthometric)");
+  cmd->add_option("--geoid", o->geoid,
+                  "Global raster of geoid undulations in metres (e.g. egm96_15.tif) for datum "
+                  "conversions");
+  cmd->add_option("--output-vertical", o->output_vertical,
+                  "Vertical datum of the pyramid's heights: ellipsoid or geoid (default: the "
+                  "inputs')");
   cmd->add_option("-o,--output", o->output, "Output pyramid (directory or archive file)")
       ->required();
   cmd->add_option("--format", o->format, "directory or archive (one SQLite file)")

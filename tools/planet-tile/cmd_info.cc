@@ -49,8 +49,22 @@ int RunInfo(const InfoOptions& o) {
   }
   std::printf("coverage  %s (W %.9g, S %.9g, E %.9g, N %.9g)\n",
               m.global ? "global" : "regional", m.west, m.south, m.east, m.north);
-  std::printf("input     %s (%llu bytes, crc32 %s)\n", m.input_name.c_str(),
-              static_cast<unsigned long long>(m.input_size), m.input_crc32.c_str());
+  if (m.inputs.empty()) {
+    std::printf("input     %s (%llu bytes, crc32 %s)\n", m.input_name.c_str(),
+                static_cast<unsigned long long>(m.input_size), m.input_crc32.c_str());
+  } else {
+    std::printf("inputs    %zu, in the order applied:\n", m.inputs.size());
+    for (const ManifestInput& in : m.inputs) {
+      std::printf("  %3d  %s (%llu bytes, crc32 %s%s%s)\n", in.order, in.path.c_str(),
+                  static_cast<unsigned long long>(in.size), in.crc32.c_str(),
+                  in.vertical == "unspecified" ? "" : ", vertical ", 
+                  in.vertical == "unspecified" ? "" : in.vertical.c_str());
+    }
+    if (m.kind == "elevation") {
+      std::printf("vertical  %s%s%s\n", m.vertical.c_str(),
+                  m.geoid_path.empty() ? "" : ", converted with geoid ", m.geoid_path.c_str());
+    }
+  }
   std::error_code ec;
   std::uintmax_t bytes = 0;
   if (std::filesystem::is_directory(o.pyramid)) {

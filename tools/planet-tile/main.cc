@@ -17,6 +17,7 @@ int main(int argc, char** argv) {
   planet::cli::AddQueryCommand(app, run);
   planet::cli::AddBuildCommand(app, run);
   planet::cli::AddMergeCommand(app, run);
+  planet::cli::AddAddCommand(app, run);
   planet::cli::AddInfoCommand(app, run);
   planet::cli::AddVerifyCommand(app, run);
   planet::cli::AddSampleCommand(app, run);

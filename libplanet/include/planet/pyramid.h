@@ -40,6 +40,7 @@
 
 #include "planet/body.h"
 #include "planet/mapping.h"
+#include "planet/mosaic.h"
 #include "planet/raster.h"
 #include "planet/resample.h"
 #include "planet/store.h"
@@ -223,6 +224,68 @@ std::string PartitionsPath(const std::string& output);
 /// resuming), std::runtime_error when the output cannot be written.
 BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Mapping& mapping,
                          const PyramidBuildOptions& options);
+
+/// Builds the pyramid of the mosaic `mosaic` (mosaic.h): as BuildPyramid
+/// of one input, with these differences. The maximum level, unless given,
+/// is ChooseMaxLevel of the finest input (coarser inputs feed it too, where
+/// nothing finer covers them). The tiles are the union of every input's
+/// (PyramidTiles of its extent; all for a global input). Each deepest-level
+/// tile is resampled from the inputs that meet it (MosaicTileIndex), by
+/// priority (ResampleMosaic); a tile no input meets is no data and reads
+/// nothing. The manifest lists every input (path as given, size, CRC-32,
+/// order, vertical datum, coverage) and the vertical datum of the heights.
+/// A mosaic of one input gives the tiles BuildPyramid of that input gives.
+/// `options.input_path` is ignored. Partitions (options.partition) work as
+/// for one input. Errors as BuildPyramid's.
+BuildResult BuildPyramid(const RasterMosaic& mosaic, const Body& body, const Mapping& mapping,
+                         const PyramidBuildOptions& options);
+
+/// Options of AddToPyramid.
+struct PyramidAddOptions {
+  std::string pyramid;                 ///< a finished pyramid built through RasterMosaic
+  std::vector<MosaicInput> inputs;     ///< the inputs to add, applied in this order
+  int threads = 0;                     ///< worker threads; 0 = all cores
+  std::size_t cache_bytes = std::size_t(512) << 20;  ///< input block cache budget
+  std::size_t max_open = 64;           ///< inputs open at once (MosaicOptions::max_open)
+  /// Interiors of one level in memory up to this many bytes, else in a
+  /// temporary file in the staging directory.
+  std::size_t memory_budget = std::size_t(256) << 20;
+  /// Called (serialised) as tiles finish; may be empty.
+  std::function<void(const BuildProgress&)> progress;
+};
+
+/// What AddToPyramid did.
+struct AddResult {
+  PyramidManifest manifest;             ///< the pyramid's manifest now
+  std::vector<std::string> already_applied;  ///< inputs skipped: the pyramid has them
+  bool changed = false;                 ///< something new was applied
+  bool full_rebuild = false;            ///< the maximum level or tile format changed: all rebuilt
+  std::uint64_t resampled = 0;          ///< deepest-level tiles resampled
+  std::uint64_t tiles_written = 0;      ///< tiles encoded and stored anew
+  std::uint64_t tiles_kept = 0;         ///< tiles whose bytes were taken over unchanged
+  BuildTimings timings;
+};
+
+/// Adds inputs to a finished pyramid: the result is byte for byte the
+/// pyramid BuildPyramid would build from the old inputs followed by the new
+/// ones. Inputs whose size and CRC-32 equal one the pyramid has are skipped
+/// (adding a file twice changes nothing). Every recorded input is reopened
+/// by its recorded path and checked against its size and CRC-32. Only the
+/// deepest-level tiles the new inputs meet (MosaicTileIndex) and their
+/// ancestors get new interiors; those and the tiles whose borders copy from
+/// them are encoded again; every other tile keeps its bytes (for float32
+/// tiles, which hold interiors exactly, the neighbours' interiors are
+/// decoded; int16 and rgba8 pyramids resample every deepest-level tile
+/// again, as a resume does). When the maximum level would change (it was
+/// chosen and a new input is finer) everything is rebuilt. The new pyramid
+/// is staged in `pyramid` + ".adding" and replaces the old one only when
+/// complete (TileWriter::Finish); an interrupted add is simply run again.
+/// Errors: InputError for an unreadable pyramid or input, a recorded input
+/// that is missing or changed (the message names it), an input that does
+/// not fit the pyramid (kind, channels); std::invalid_argument for a pyramid
+/// without an inputs list or no inputs; std::runtime_error for write
+/// failures.
+AddResult AddToPyramid(const PyramidAddOptions& options);
 
 /// Options of MergePyramidPartitions.
 struct PyramidMergeOptions {

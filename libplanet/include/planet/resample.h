@@ -97,6 +97,17 @@ struct ResampleOptions {
 void Resample(const RasterSource& source, const Body& body, const Mapping& mapping,
               const FaceGrid& grid, const ResampleOptions& options, float* out);
 
+/// Resample, also writing each output pixel's coverage into
+/// coverage[0 .. width * height) (rows top to bottom): the fraction of the
+/// point samples its value stands for that are valid, in [0, 1]. A
+/// point-sampled pixel covers 1 where valid and 0 where NaN; a footprint
+/// mean covers its valid samples over its na x nb samples (less than 1
+/// along a raster's edge or no data). The values are exactly Resample's.
+/// Mosaics (mosaic.h) fill what one input leaves uncovered from the next.
+void ResampleCoverage(const RasterSource& source, const Body& body, const Mapping& mapping,
+                      const FaceGrid& grid, const ResampleOptions& options, float* out,
+                      float* coverage);
+
 /// Receives finished rows [row0, row1) of a grid from ResampleRows: `values`
 /// holds (row1 - row0) * width * channels floats laid out as Resample's
 /// `out` (row row0 first), valid only during the call. Called from the

@@ -132,6 +132,19 @@ struct LevelInfo {
   std::uint64_t tiles = 0;  ///< tiles stored at this level
 };
 
+/// One input of a pyramid built from many (docs/formats.md, "inputs").
+struct ManifestInput {
+  std::string path;           ///< as given to the build (what `add` reopens)
+  std::uint64_t size = 0;     ///< bytes
+  std::string crc32;          ///< zlib CRC-32 of its bytes, 8 hex digits
+  int order = 0;              ///< 1-based position in the order the inputs were applied
+  std::string vertical = "unspecified";  ///< its vertical datum (vertical.h)
+  /// Its lat/lon extent in degrees (east may exceed 180), and whether it
+  /// covers the whole body.
+  double west = -180, south = -90, east = 180, north = 90;
+  bool global = true;
+};
+
 /// Everything a reader needs to know about a pyramid (docs/formats.md,
 /// "Manifest"). Written as JSON by ToJson with a fixed key order and no
 /// timestamps, so that equal pyramids have equal manifests.
@@ -157,6 +170,17 @@ struct PyramidManifest {
   std::string input_crc32;           ///< zlib CRC-32 of the input's bytes, 8 hex digits
   /// The build's options, as JSON text (an object): what --resume compares.
   std::string build_options = "{}";
+  /// Every input in the order applied (builds through RasterMosaic; empty
+  /// for a pyramid with only `input`, as written before there were mosaics).
+  std::vector<ManifestInput> inputs;
+  /// The vertical datum of the heights (elevation built through
+  /// RasterMosaic): "unspecified", "ellipsoid" or "geoid".
+  std::string vertical = "unspecified";
+  /// The geoid grid conversions used: path as given, size and CRC-32 (empty
+  /// path: none).
+  std::string geoid_path;
+  std::uint64_t geoid_size = 0;
+  std::string geoid_crc32;
 
   /// The body and mapping named here. Throws InputError if they are invalid.
   Body GetBody() const;

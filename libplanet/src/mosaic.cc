@@ -1,0 +1,336 @@
+// Many input rasters as one: lazily opened inputs, a tile index over their
+// footprints, resampling by priority.
+#include "planet/mosaic.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+namespace planet {
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+std::string Quote(const std::string& s) { return "'" + s + "'"; }
+
+}  // namespace
+
+const char* MosaicPriorityName(MosaicPriority priority) {
+  return priority == MosaicPriority::kResolution ? "resolution" : "later";
+}
+
+std::optional<MosaicPriority> ParseMosaicPriority(std::string_view name) {
+  if (name == "later") return MosaicPriority::kLater;
+  if (name == "resolution") return MosaicPriority::kResolution;
+  return std::nullopt;
+}
+
+RasterMosaic::~RasterMosaic() = default;
+
+std::unique_ptr<RasterMosaic> RasterMosaic::Open(const std::vector<MosaicInput>& inputs,
+                                                 const MosaicOptions& options) {
+  if (inputs.empty()) throw std::invalid_argument("a mosaic needs at least one input");
+  std::unique_ptr<RasterMosaic> m(new RasterMosaic());
+  m->options_ = options;
+  m->options_.max_open = std::max<std::size_t>(1, options.max_open);
+  bool needs_geoid = false;
+  for (std::size_t i = 0; i < inputs.size(); ++i) {
+    const MosaicInput& in = inputs[i];
+    RasterOpenOptions ro = options.raster;
+    ro.cache_bytes = std::size_t(1) << 20;  // the spec only: no pixels are read
+    std::unique_ptr<RasterSource> source = RasterSource::Open(in.path, ro);
+    MosaicInputInfo info;
+    info.input = in;
+    info.spec = source->spec();
+    const RasterSpec& s = info.spec;
+    const GeoReference& g = s.geo;
+    info.extent = Extent{g.west, g.north - s.height * g.lat_step, g.west + s.width * g.lon_step,
+                         g.north};
+    info.global = g.PeriodColumns(s.width) > 0 && info.extent.north >= 90 - 1e-9 &&
+                  info.extent.south <= -90 + 1e-9;
+    info.pixel_angle = std::min(g.lat_step, g.lon_step);
+    if (i > 0) {
+      const RasterSpec& first = m->infos_.front().spec;
+      if (s.imagery != first.imagery) {
+        throw InputError(Quote(in.path) + " is " + (s.imagery ? "imagery" : "elevation") +
+                         " but " + Quote(first.path) + " is " +
+                         (first.imagery ? "imagery" : "elevation") +
+                         ": the inputs of a mosaic must all be of one kind");
+      }
+      if (s.channels != first.channels) {
+        throw InputError(Quote(in.path) + " has " + std::to_string(s.channels) +
+                         " channels but " + Quote(first.path) + " has " +
+                         std::to_string(first.channels) +
+                         ": the inputs of a mosaic must have the same channels");
+      }
+      if (s.imagery && s.srgb != first.srgb) {
+        throw InputError(Quote(in.path) + " and " + Quote(first.path) +
+                         " disagree on sRGB colour: the inputs of a mosaic must agree");
+      }
+    }
+    if (s.imagery && in.vertical != VerticalDatum::kUnspecified) {
+      throw InputError(Quote(in.path) + " is imagery: a vertical datum applies to elevation only");
+    }
+    needs_geoid = needs_geoid || VerticalShiftSign(in.vertical, options.output_vertical) != 0;
+    m->infos_.push_back(std::move(info));
+  }
+  if (needs_geoid) {
+    if (options.geoid_path.empty()) {
+      throw InputError(std::string("converting heights to the ") +
+                       VerticalDatumName(options.output_vertical) +
+                       " datum needs a geoid grid (--geoid GRID.tif)");
+    }
+    m->geoid_ = GeoidGrid::Open(options.geoid_path);
+  }
+  // Ranks: by_priority_ lists inputs from the winner down.
+  const std::size_t n = inputs.size();
+  m->by_priority_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) m->by_priority_[i] = n - 1 - i;  // later first
+  if (options.priority == MosaicPriority::kResolution) {
+    std::stable_sort(m->by_priority_.begin(), m->by_priority_.end(),
+                     [&](std::size_t a, std::size_t b) {
+                       return m->infos_[a].pixel_angle < m->infos_[b].pixel_angle;
+                     });
+  }
+  m->rank_.resize(n);
+  for (std::size_t r = 0; r < n; ++r) m->rank_[m->by_priority_[r]] = r;
+  m->closed_stats_.resize(n);
+  return m;
+}
+
+std::size_t RasterMosaic::finest() const {
+  std::size_t best = 0;
+  for (std::size_t i = 1; i < infos_.size(); ++i) {
+    if (infos_[i].pixel_angle < infos_[best].pixel_angle) best = i;
+  }
+  return best;
+}
+
+int RasterMosaic::vertical_shift(std::size_t i) const {
+  return VerticalShiftSign(infos_[i].input.vertical, options_.output_vertical);
+}
+
+std::shared_ptr<const RasterSource> RasterMosaic::Acquire(std::size_t i) const {
+  {
+    std::lock_guard lock(mutex_);
+    for (std::size_t k = 0; k < open_.size(); ++k) {
+      if (open_[k].first == i) {
+        std::rotate(open_.begin(), open_.begin() + static_cast<std::ptrdiff_t>(k),
+                    open_.begin() + static_cast<std::ptrdiff_t>(k + 1));
+        return open_.front().second;
+      }
+    }
+  }
+  // Open outside the lock (slow); another thread may open the same input at
+  // once, and then one of the two copies is dropped.
+  RasterOpenOptions ro = options_.raster;
+  const std::size_t slots = std::min(options_.max_open, infos_.size());
+  ro.cache_bytes = std::max<std::size_t>(std::size_t(1) << 20, options_.raster.cache_bytes / slots);
+  ro.warn = nullptr;  // warned when the mosaic was opened
+  std::shared_ptr<const RasterSource> source = RasterSource::Open(infos_[i].input.path, ro);
+  std::lock_guard lock(mutex_);
+  for (std::size_t k = 0; k < open_.size(); ++k) {
+    if (open_[k].first == i) return open_[k].second;
+  }
+  ++opens_;
+  open_.insert(open_.begin(), {i, source});
+  while (open_.size() > options_.max_open) {
+    const auto& [j, old] = open_.back();
+    const RasterCacheStats st = old->cache_stats();
+    RasterCacheStats& acc = closed_stats_[j];
+    acc.block_reads += st.block_reads;
+    acc.hits += st.hits;
+    acc.bytes_read += st.bytes_read;
+    acc.peak_bytes = std::max(acc.peak_bytes, st.peak_bytes);
+    open_.pop_back();  // closes when the last user lets go
+  }
+  peak_open_ = std::max(peak_open_, open_.size());
+  return source;
+}
+
+RasterCacheStats RasterMosaic::cache_stats(std::size_t i) const {
+  std::lock_guard lock(mutex_);
+  RasterCacheStats s = closed_stats_[i];
+  for (const auto& [j, src] : open_) {
+    if (j != i) continue;
+    const RasterCacheStats st = src->cache_stats();
+    s.block_reads += st.block_reads;
+    s.hits += st.hits;
+    s.bytes_read += st.bytes_read;
+    s.peak_bytes = std::max(s.peak_bytes, st.peak_bytes);
+  }
+  return s;
+}
+
+std::size_t RasterMosaic::opens() const {
+  std::lock_guard lock(mutex_);
+  return opens_;
+}
+
+std::size_t RasterMosaic::peak_open() const {
+  std::lock_guard lock(mutex_);
+  return peak_open_;
+}
+
+// ---------------------------------------------------------------------------
+// The tile index.
+
+MosaicTileIndex::MosaicTileIndex(const RasterMosaic& mosaic, const Body& body,
+                                 const Mapping& mapping, int level)
+    : mosaic_(mosaic), level_(level) {
+  const std::size_t n = mosaic.size();
+  tiles_.resize(n);
+  all_.resize(level + 1);
+  bool any_global = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const MosaicInputInfo& info = mosaic.info(i);
+    std::vector<std::vector<TileKey>>& tiles = tiles_[i];
+    tiles.resize(level + 1);
+    std::vector<TileKey>& top = tiles[level];
+    if (info.global) {
+      any_global = true;
+      const std::uint32_t side = std::uint32_t{1} << level;
+      for (Face f = 0; f < kFaceCount; ++f) {
+        for (std::uint32_t y = 0; y < side; ++y) {
+          for (std::uint32_t x = 0; x < side; ++x) top.emplace_back(f, level, x, y);
+        }
+      }
+      std::sort(top.begin(), top.end());
+    } else {
+      // The rectangle PyramidTiles (pyramid.h) covers for a regional input.
+      const Extent& e = info.extent;
+      LatLonRect rect;
+      rect.lat_min = std::max(-90.0, e.south);
+      rect.lat_max = std::min(90.0, e.north);
+      if (e.east - e.west < 360) {
+        rect.lon_min = WrapLongitude(e.west);
+        rect.lon_max = WrapLongitude(e.east);
+        if (rect.lon_max == -180 && e.east > e.west) rect.lon_max = 180;
+      }
+      top = TilesCoveringRect(body, mapping, rect, level, std::size_t(1) << 26);
+    }
+    for (int l = level - 1; l >= 0; --l) {
+      for (const TileKey& t : tiles[l + 1]) {
+        const TileKey p = t.parent();
+        if (tiles[l].empty() || !(tiles[l].back() == p)) tiles[l].push_back(p);
+      }
+    }
+  }
+  for (std::size_t r = 0; r < n; ++r) {
+    const std::size_t i = mosaic.by_priority()[r];
+    if (mosaic.info(i).global) {
+      global_.push_back(i);
+    } else {
+      for (const TileKey& t : tiles_[i][level]) regional_[t.id()].push_back(i);
+    }
+  }
+  for (int l = 0; l <= level; ++l) {
+    if (any_global) {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (mosaic.info(i).global) {
+          all_[l] = tiles_[i][l];
+          break;
+        }
+      }
+      continue;
+    }
+    std::vector<TileKey>& out = all_[l];
+    for (std::size_t i = 0; i < n; ++i) {
+      std::vector<TileKey> merged;
+      merged.reserve(out.size() + tiles_[i][l].size());
+      std::set_union(out.begin(), out.end(), tiles_[i][l].begin(), tiles_[i][l].end(),
+                     std::back_inserter(merged));
+      out.swap(merged);
+    }
+  }
+}
+
+std::vector<std::size_t> MosaicTileIndex::InputsOf(const TileKey& tile) const {
+  const auto it = regional_.find(tile.id());
+  if (it == regional_.end()) return global_;
+  if (global_.empty()) return it->second;
+  std::vector<std::size_t> out;
+  out.reserve(global_.size() + it->second.size());
+  std::merge(global_.begin(), global_.end(), it->second.begin(), it->second.end(),
+             std::back_inserter(out),
+             [&](std::size_t a, std::size_t b) { return mosaic_.rank(a) < mosaic_.rank(b); });
+  return out;
+}
+
+// ---------------------------------------------------------------------------
+// Resampling.
+
+void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inputs,
+                    const Body& body, const Mapping& mapping, const FaceGrid& grid,
+                    const ResampleOptions& options, float* out) {
+  const int channels = mosaic.channels();
+  const std::size_t pixels = static_cast<std::size_t>(grid.width) * grid.height;
+  const std::size_t floats = pixels * channels;
+  if (inputs.empty()) {
+    std::fill(out, out + floats, kNaN);
+    return;
+  }
+  // Per-thread scratch, reused (first touches of fresh memory are slow).
+  thread_local std::vector<float> values, covered, coverage, undulation;
+  bool have_undulation = false;
+  auto shift = [&](std::size_t input, float* v) {
+    const int sign = mosaic.vertical_shift(input);
+    if (sign == 0) return;
+    if (!have_undulation) {
+      ResampleOptions go = options;
+      go.filter = ResampleFilter::kBilinear;
+      undulation.resize(pixels);
+      Resample(mosaic.geoid()->source(), body, mapping, grid, go, undulation.data());
+      have_undulation = true;
+    }
+    for (std::size_t p = 0; p < pixels; ++p) v[p] += static_cast<float>(sign) * undulation[p];
+  };
+  // The first input's values as they are; then each next input fills what
+  // the ones before leave uncovered: a pixel covered c so far takes
+  // min(its coverage, 1 - c) of the next input's value (exact for inputs
+  // that abut, whose footprints' valid samples do not overlap, and for
+  // inputs that overlap wholly, where the first wins).
+  constexpr float kFull = 1 - 1e-6f;
+  covered.resize(pixels);
+  coverage.resize(pixels);
+  std::size_t missing = 0;
+  {
+    const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[0]);
+    if (inputs.size() == 1) {
+      Resample(*source, body, mapping, grid, options, out);
+      shift(inputs[0], out);
+      return;
+    }
+    ResampleCoverage(*source, body, mapping, grid, options, out, covered.data());
+    shift(inputs[0], out);
+    for (std::size_t p = 0; p < pixels; ++p) missing += covered[p] < kFull;
+  }
+  for (std::size_t k = 1; k < inputs.size() && missing > 0; ++k) {
+    const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[k]);
+    values.resize(floats);
+    ResampleCoverage(*source, body, mapping, grid, options, values.data(), coverage.data());
+    shift(inputs[k], values.data());
+    missing = 0;
+    for (std::size_t p = 0; p < pixels; ++p) {
+      const float have = covered[p];
+      if (have >= kFull) continue;
+      const float take = std::min(coverage[p], 1 - have);
+      if (take > 0) {
+        float* o = out + p * channels;
+        const float* v = values.data() + p * channels;
+        if (have > 0) {
+          for (int c = 0; c < channels; ++c) o[c] = (o[c] * have + v[c] * take) / (have + take);
+        } else {
+          std::copy(v, v + channels, o);
+        }
+        covered[p] = have + take;
+      }
+      missing += covered[p] < kFull;
+    }
+  }
+}
+
+}  // namespace planet
