@@ -71,3 +71,6 @@ if(PLANET_BUILD_TOOLS)
   planet_cli_test(cli_serve_test cli_serve_test.cc)
   target_link_libraries(server_test PRIVATE planet_server planet_geotiff nlohmann_json::nlohmann_json)
 endif()
+# Many inputs: vertical datums, mosaics, builds over them, add.
+planet_test(mosaic_test mosaic_test.cc)
+target_link_libraries(mosaic_test PRIVATE planet_geotiff)
