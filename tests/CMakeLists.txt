@@ -63,6 +63,8 @@ if(PLANET_BUILD_TOOLS)
   # Partitions from the command line, and on a one-node Slurm cluster it
   # starts (samples/cluster/ job scripts).
   planet_cli_test(cli_cluster_test cli_cluster_test.cc)
+  planet_cli_test(cli_mosaic_test cli_mosaic_test.cc)
+  target_link_libraries(cli_mosaic_test PRIVATE planet_geotiff)
   target_compile_definitions(cli_cluster_test PRIVATE PLANET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 planet_test(tile_cache_test tile_cache_test.cc)
