@@ -854,6 +854,9 @@ class ChunkResampler {
         sampler_(source, options.filter),
         chain_(body, mapping, source.spec().geo),
         half_period_(sampler_.period() / 2.0),
+        // x wraps every 360 degrees (PixelChain) also where the raster is
+        // not global: a step across the wrap is the shorter way round.
+        half_wrap_(half_period_ > 0 ? half_period_ : 180.0 / source.spec().geo.lon_step),
         cap_(std::max(1, options.max_supersample)),
         lattice_(chain_, grid_, 2 * half_period_, options.max_coordinate_error),
         columns_(grid.width + 2),
@@ -911,7 +914,7 @@ class ChunkResampler {
         // right neighbour may lie on another face): a loop that vectorises.
         // Across the antimeridian a step is the shorter way round (x is
         // wrapped into [0, period)); only its length matters here.
-        const double period = half_period_ > 0 ? 2 * half_period_ : kHuge;
+        const double period = 2 * half_wrap_;
         for (int i = 0; i + 1 < w; ++i) {
           double ax = std::fabs(x[i + 1] - x[i]), bx = std::fabs(xn[i] - x[i]);
           ax = std::min(ax, period - ax);
@@ -959,7 +962,6 @@ class ChunkResampler {
   struct Row {
     std::vector<double> x, y;
   };
-  static constexpr double kHuge = 1e300;  // a "period" that never wraps
   // A pixel's footprint: its steps to the neighbouring pixel centres along
   // its two axes, in input pixels, and the samples per axis of its mean.
   struct Extent {
@@ -983,12 +985,10 @@ class ChunkResampler {
     e.bx = fwd_b ? xn[i] - x[i] : x[i] - xp[i];
     e.ay = fwd_a ? y[i + 1] - y[i] : y[i] - y[i - 1];
     e.by = fwd_b ? yn[i] - y[i] : y[i] - yp[i];
-    if (half_period_ > 0) {
-      if (e.ax > half_period_) e.ax -= 2 * half_period_;
-      if (e.ax < -half_period_) e.ax += 2 * half_period_;
-      if (e.bx > half_period_) e.bx -= 2 * half_period_;
-      if (e.bx < -half_period_) e.bx += 2 * half_period_;
-    }
+    if (e.ax > half_wrap_) e.ax -= 2 * half_wrap_;
+    if (e.ax < -half_wrap_) e.ax += 2 * half_wrap_;
+    if (e.bx > half_wrap_) e.bx -= 2 * half_wrap_;
+    if (e.bx < -half_wrap_) e.bx += 2 * half_wrap_;
     const double ea2 = e.ax * e.ax + e.ay * e.ay, eb2 = e.bx * e.bx + e.by * e.by;
     // Samples per axis: the extent rounded to the nearest integer, where it
     // is 1.5 or more.
@@ -1006,6 +1006,7 @@ class ChunkResampler {
   Sampler<NC> sampler_;
   PixelChain chain_;
   double half_period_;
+  double half_wrap_;  // half of 360 degrees in columns: steps are corrected by it
   int cap_;
   LatticeCoordinates lattice_;
   int columns_;
