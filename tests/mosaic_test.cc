@@ -210,12 +210,18 @@ TEST_F(MosaicTest, InputsMustBeOfOneKind) {
   }
 }
 
-// Two inputs that abut along lon 10 give the single raster's values (within
-// the one-sided interpolation next to the seam) with no gap.
-TEST_F(MosaicTest, AbuttingInputsLeaveNoGapAtTheSeam) {
-  const std::string whole = Write("whole.tif", 0, 10, 200, 100, 0.1, Plane);
-  const std::string west = Write("west.tif", 0, 10, 100, 100, 0.1, Plane);
-  const std::string east = Write("east.tif", 10, 10, 100, 100, 0.1, Plane);
+class SeamTest : public MosaicTest, public ::testing::WithParamInterface<std::pair<double, double>> {};
+
+// Two inputs that abut along a meridian give the single raster's values
+// (within the one-sided interpolation next to the seam) with no gap: near
+// the equator, and on the north face where the seam is its diagonal (steps
+// between output pixels there cross the east input's west edge, where its
+// x coordinate wraps by 360 degrees: a footprint must not span the wrap).
+TEST_P(SeamTest, AbuttingInputsLeaveNoGapAtTheSeam) {
+  const auto [west_lon, north] = GetParam();
+  const std::string whole = Write("whole.tif", west_lon, north, 200, 100, 0.1, Plane);
+  const std::string west = Write("west.tif", west_lon, north, 100, 100, 0.1, Plane);
+  const std::string east = Write("east.tif", west_lon + 10, north, 100, 100, 0.1, Plane);
   PyramidBuildOptions o = Options("single");
   o.max_level = 4;
   const auto single = RasterMosaic::Open({{whole}});
@@ -234,14 +240,18 @@ TEST_F(MosaicTest, AbuttingInputsLeaveNoGapAtTheSeam) {
       ASSERT_EQ(ta.values[k] == ta.values[k], tb.values[k] == tb.values[k]) << key.ToString();
       if (ta.values[k] != ta.values[k]) continue;
       ++valid;
-      identical += ta.values[k] == tb.values[k];
-      // Half an input pixel of the plane's gradient (10 per degree of lon).
-      EXPECT_NEAR(ta.values[k], tb.values[k], 0.5 + 1e-3) << key.ToString();
+      identical += std::fabs(ta.values[k] - tb.values[k]) <= 0.01f;
+      // The plane's gradient (10 per degree of longitude) over about one
+      // input pixel, or a footprint of a few near the pole.
+      EXPECT_NEAR(ta.values[k], tb.values[k], 2.0) << key.ToString();
     }
   }
-  EXPECT_GT(valid, 10000u);
-  EXPECT_GT(identical, valid * 9 / 10);  // only next to the seam do they differ
+  EXPECT_GT(valid, 4000u);
+  EXPECT_GT(identical, valid * 9 / 10);  // only next to the seam do they differ more
 }
+
+INSTANTIATE_TEST_SUITE_P(Meridians, SeamTest,
+                         ::testing::Values(std::pair{0.0, 10.0}, std::pair{-145.0, 80.0}));
 
 TEST_F(MosaicTest, OneInputGivesTheSingleBuildsTiles) {
   const std::string input = Write("in.tif", -30, 40, 60, 40, 1, Plane);

@@ -275,52 +275,66 @@ void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inp
   }
   // Per-thread scratch, reused (first touches of fresh memory are slow).
   thread_local std::vector<float> values, covered, coverage, undulation;
-  bool have_undulation = false;
-  auto shift = [&](std::size_t input, float* v) {
+  // Converts values on `g` (a part of `grid`) of `input` to the output datum.
+  auto shift = [&](std::size_t input, const FaceGrid& g, float* v) {
     const int sign = mosaic.vertical_shift(input);
     if (sign == 0) return;
-    if (!have_undulation) {
-      ResampleOptions go = options;
-      go.filter = ResampleFilter::kBilinear;
-      undulation.resize(pixels);
-      Resample(mosaic.geoid()->source(), body, mapping, grid, go, undulation.data());
-      have_undulation = true;
-    }
-    for (std::size_t p = 0; p < pixels; ++p) v[p] += static_cast<float>(sign) * undulation[p];
+    ResampleOptions go = options;
+    go.filter = ResampleFilter::kBilinear;
+    const std::size_t n = static_cast<std::size_t>(g.width) * g.height;
+    undulation.resize(n);
+    Resample(mosaic.geoid()->source(), body, mapping, g, go, undulation.data());
+    for (std::size_t p = 0; p < n; ++p) v[p] += static_cast<float>(sign) * undulation[p];
   };
   // The first input's values as they are; then each next input fills what
   // the ones before leave uncovered: a pixel covered c so far takes
   // min(its coverage, 1 - c) of the next input's value (exact for inputs
   // that abut, whose footprints' valid samples do not overlap, and for
-  // inputs that overlap wholly, where the first wins).
+  // inputs that overlap wholly, where the first wins). The next inputs are
+  // resampled over the rectangle of pixels still uncovered only.
   constexpr float kFull = 1 - 1e-6f;
-  covered.resize(pixels);
-  coverage.resize(pixels);
-  std::size_t missing = 0;
   {
     const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[0]);
     if (inputs.size() == 1) {
       Resample(*source, body, mapping, grid, options, out);
-      shift(inputs[0], out);
+      shift(inputs[0], grid, out);
       return;
     }
+    covered.resize(pixels);
     ResampleCoverage(*source, body, mapping, grid, options, out, covered.data());
-    shift(inputs[0], out);
-    for (std::size_t p = 0; p < pixels; ++p) missing += covered[p] < kFull;
+    shift(inputs[0], grid, out);
   }
-  for (std::size_t k = 1; k < inputs.size() && missing > 0; ++k) {
+  for (std::size_t k = 1; k < inputs.size(); ++k) {
+    int i0 = grid.width, i1 = 0, j0 = grid.height, j1 = 0;
+    for (int j = 0; j < grid.height; ++j) {
+      const float* row = covered.data() + static_cast<std::size_t>(j) * grid.width;
+      for (int i = 0; i < grid.width; ++i) {
+        if (row[i] >= kFull) continue;
+        i0 = std::min(i0, i);
+        i1 = std::max(i1, i + 1);
+        j0 = std::min(j0, j);
+        j1 = j + 1;
+      }
+    }
+    if (i0 >= i1) break;  // all covered
+    const FaceGrid part{grid.face, grid.s0 + i0 * grid.step, grid.t0 + j0 * grid.step, grid.step,
+                        i1 - i0, j1 - j0};
+    const std::size_t part_pixels = static_cast<std::size_t>(part.width) * part.height;
     const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[k]);
-    values.resize(floats);
-    ResampleCoverage(*source, body, mapping, grid, options, values.data(), coverage.data());
-    shift(inputs[k], values.data());
-    missing = 0;
-    for (std::size_t p = 0; p < pixels; ++p) {
-      const float have = covered[p];
-      if (have >= kFull) continue;
-      const float take = std::min(coverage[p], 1 - have);
-      if (take > 0) {
+    values.resize(part_pixels * channels);
+    coverage.resize(part_pixels);
+    ResampleCoverage(*source, body, mapping, part, options, values.data(), coverage.data());
+    shift(inputs[k], part, values.data());
+    for (int j = 0; j < part.height; ++j) {
+      for (int i = 0; i < part.width; ++i) {
+        const std::size_t q = static_cast<std::size_t>(j) * part.width + i;
+        const std::size_t p = static_cast<std::size_t>(j + j0) * grid.width + i + i0;
+        const float have = covered[p];
+        if (have >= kFull) continue;
+        const float take = std::min(coverage[q], 1 - have);
+        if (!(take > 0)) continue;
         float* o = out + p * channels;
-        const float* v = values.data() + p * channels;
+        const float* v = values.data() + q * channels;
         if (have > 0) {
           for (int c = 0; c < channels; ++c) o[c] = (o[c] * have + v[c] * take) / (have + take);
         } else {
@@ -328,7 +342,6 @@ void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inp
         }
         covered[p] = have + take;
       }
-      missing += covered[p] < kFull;
     }
   }
 }
