@@ -84,7 +84,7 @@ TEST(CliMap, RejectsBadInputWithOneClearMessage) {
        "planet-tile: error: Could not convert: --param = abc\n" + usage},
       {{}, "", "planet-tile: error: A subcommand is required\n" + usage},
       {{"mapp"}, "",
-       "planet-tile: error: unknown command 'mapp' (commands: analyze, map, faces, query, build, merge, info, verify, sample, serve)\n"},
+       "planet-tile: error: unknown command 'mapp' (commands: analyze, map, faces, query, build, merge, add, info, verify, sample, serve)\n"},
   };
   for (const BadInput& c : cases) {
     const auto r = RunPlanetTile(c.args, c.input);
