@@ -1,7 +1,8 @@
 // pyramid_diff A B: compares two pyramids of the same format tile by tile.
 // Prints, per level, the tiles present in both, how many are byte-identical,
-// the largest absolute difference of decoded values where both have data,
-// and the pixels valid in one but not the other (gaps). Exit 0 when the
+// the share of stored samples that are equal, the largest absolute
+// difference of decoded values where both have data, and the samples valid
+// in one but not the other (gaps). Exit 0 when the
 // tile sets agree, 1 otherwise.
 #include <algorithm>
 #include <cmath>
@@ -23,11 +24,11 @@ int main(int argc, char** argv) {
     const planet::PyramidManifest& ma = a->manifest();
     const int top = std::min(ma.max_level, b->manifest().max_level);
     bool same_sets = ma.max_level == b->manifest().max_level;
-    std::printf("level  tiles  identical  max_abs_diff  valid_in_one_only\n");
+    std::printf("level  tiles  identical  equal_samples  max_abs_diff  valid_in_one_only\n");
     for (int level = 0; level <= top; ++level) {
       const auto ia = a->TileIds(level), ib = b->TileIds(level);
       same_sets = same_sets && ia == ib;
-      std::size_t both = 0, identical = 0, gaps = 0;
+      std::size_t both = 0, identical = 0, gaps = 0, samples = 0, equal = 0;
       double max_diff = 0;
       std::string worst;
       for (const std::uint64_t id : ia) {
@@ -37,11 +38,15 @@ int main(int argc, char** argv) {
         const auto ba = a->ReadBytes(key), bb = b->ReadBytes(key);
         if (ba == bb) {
           ++identical;
+          samples += ma.format.sample_count();
+          equal += ma.format.sample_count();
           continue;
         }
         const auto ta = a->ReadTile(key), tb = b->ReadTile(key);
         for (std::size_t k = 0; k < ta->values.size(); ++k) {
           const float x = ta->values[k], y = tb->values[k];
+          ++samples;
+          equal += (x == y) || (x != x && y != y);
           if ((x == x) != (y == y)) {
             ++gaps;
           } else if (x == x) {
@@ -65,7 +70,9 @@ int main(int argc, char** argv) {
           }
         }
       }
-      std::printf("%5d  %5zu  %9zu  %12.6g  %zu%s%s\n", level, both, identical, max_diff, gaps,
+      std::printf("%5d  %5zu  %9zu  %12.4f%%  %12.6g  %zu%s%s\n", level, both, identical,
+                  samples ? 100.0 * static_cast<double>(equal) / static_cast<double>(samples) : 100.0,
+                  max_diff, gaps,
                   worst.empty() ? "" : "  at ", worst.c_str());
     }
     std::printf("tile sets %s\n", same_sets ? "agree" : "differ");

@@ -263,6 +263,80 @@ std::vector<std::size_t> MosaicTileIndex::InputsOf(const TileKey& tile) const {
 // ---------------------------------------------------------------------------
 // Resampling.
 
+namespace {
+
+// Pixels [i0, i1) x [j0, j1) of a grid.
+struct PixelRect {
+  int i0, i1, j0, j1;
+};
+
+// The pixels of `grid` that `info`'s extent can reach: the geodetic
+// positions of every 8th pixel centre (and the last) are tested against the
+// extent grown by the largest step between neighbouring test points (so no
+// pixel between test points is missed) and an input pixel (its filter's
+// reach); the rectangle of the test points inside, grown by 8 pixels. The
+// whole grid for a global input; empty when no test point is inside.
+PixelRect InputRect(const MosaicInputInfo& info, const Body& body, const Mapping& mapping,
+                    const FaceGrid& grid) {
+  const PixelRect all{0, grid.width, 0, grid.height};
+  if (info.global) return all;
+  constexpr int kStride = 8;
+  auto points = [](int n) {
+    std::vector<int> p;
+    for (int k = 0; k < n - 1; k += kStride) p.push_back(k);
+    p.push_back(n - 1);
+    return p;
+  };
+  const std::vector<int> xs = points(grid.width), ys = points(grid.height);
+  std::vector<LatLon> ll(xs.size() * ys.size());
+  for (std::size_t b = 0; b < ys.size(); ++b) {
+    for (std::size_t a = 0; a < xs.size(); ++a) {
+      const double s = grid.s0 + (xs[a] + 0.5) * grid.step;
+      const double t = grid.t0 + (ys[b] + 0.5) * grid.step;
+      ll[b * xs.size() + a] = FaceUVToLatLon(body, mapping, UnfoldAdjusted(grid.face, SToU(s), TToV(t)));
+    }
+  }
+  auto lon_step = [](double a, double b) { return std::fabs(std::remainder(a - b, 360.0)); };
+  double dlat = 0, dlon = 0;
+  for (std::size_t b = 0; b < ys.size(); ++b) {
+    for (std::size_t a = 0; a < xs.size(); ++a) {
+      const LatLon& p = ll[b * xs.size() + a];
+      if (a + 1 < xs.size()) {
+        const LatLon& q = ll[b * xs.size() + a + 1];
+        dlat = std::max(dlat, std::fabs(p.lat - q.lat));
+        dlon = std::max(dlon, lon_step(p.lon, q.lon));
+      }
+      if (b + 1 < ys.size()) {
+        const LatLon& q = ll[(b + 1) * xs.size() + a];
+        dlat = std::max(dlat, std::fabs(p.lat - q.lat));
+        dlon = std::max(dlon, lon_step(p.lon, q.lon));
+      }
+    }
+  }
+  const Extent& e = info.extent;
+  const double mlat = dlat + info.spec.geo.lat_step, mlon = dlon + info.spec.geo.lon_step;
+  const double span = e.east - e.west;
+  int i0 = grid.width, i1 = 0, j0 = grid.height, j1 = 0;
+  for (std::size_t b = 0; b < ys.size(); ++b) {
+    for (std::size_t a = 0; a < xs.size(); ++a) {
+      const LatLon& p = ll[b * xs.size() + a];
+      if (p.lat < e.south - mlat || p.lat > e.north + mlat) continue;
+      // Longitude east of the extent's west edge, in [span/2 - 180, span/2 + 180).
+      const double d = std::remainder(p.lon - e.west - span / 2, 360.0) + span / 2;
+      if (span + 2 * mlon < 360 && (d < -mlon || d > span + mlon)) continue;
+      i0 = std::min(i0, xs[a]);
+      i1 = std::max(i1, xs[a] + 1);
+      j0 = std::min(j0, ys[b]);
+      j1 = std::max(j1, ys[b] + 1);
+    }
+  }
+  if (i0 >= i1) return PixelRect{0, 0, 0, 0};
+  return PixelRect{std::max(0, i0 - kStride), std::min(grid.width, i1 + kStride),
+                   std::max(0, j0 - kStride), std::min(grid.height, j1 + kStride)};
+}
+
+}  // namespace
+
 void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inputs,
                     const Body& body, const Mapping& mapping, const FaceGrid& grid,
                     const ResampleOptions& options, float* out) {
@@ -286,37 +360,41 @@ void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inp
     Resample(mosaic.geoid()->source(), body, mapping, g, go, undulation.data());
     for (std::size_t p = 0; p < n; ++p) v[p] += static_cast<float>(sign) * undulation[p];
   };
-  // The first input's values as they are; then each next input fills what
-  // the ones before leave uncovered: a pixel covered c so far takes
-  // min(its coverage, 1 - c) of the next input's value (exact for inputs
-  // that abut, whose footprints' valid samples do not overlap, and for
-  // inputs that overlap wholly, where the first wins). The next inputs are
-  // resampled over the rectangle of pixels still uncovered only.
+  // Each input in turn fills what those before leave uncovered: a pixel
+  // covered c so far takes min(its coverage, 1 - c) of the next input's
+  // value (exact for inputs that abut, whose footprints' valid samples do not
+  // overlap, and for inputs that overlap wholly, where the first wins). An
+  // input is resampled over the part of the rectangle still uncovered that
+  // its extent can reach (InputRect) only.
   constexpr float kFull = 1 - 1e-6f;
-  {
+  if (inputs.size() == 1) {
     const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[0]);
-    if (inputs.size() == 1) {
-      Resample(*source, body, mapping, grid, options, out);
-      shift(inputs[0], grid, out);
-      return;
-    }
-    covered.resize(pixels);
-    ResampleCoverage(*source, body, mapping, grid, options, out, covered.data());
+    Resample(*source, body, mapping, grid, options, out);
     shift(inputs[0], grid, out);
+    return;
   }
-  for (std::size_t k = 1; k < inputs.size(); ++k) {
-    int i0 = grid.width, i1 = 0, j0 = grid.height, j1 = 0;
-    for (int j = 0; j < grid.height; ++j) {
-      const float* row = covered.data() + static_cast<std::size_t>(j) * grid.width;
-      for (int i = 0; i < grid.width; ++i) {
-        if (row[i] >= kFull) continue;
-        i0 = std::min(i0, i);
-        i1 = std::max(i1, i + 1);
-        j0 = std::min(j0, j);
-        j1 = j + 1;
+  std::fill(out, out + floats, kNaN);
+  covered.assign(pixels, 0.0f);
+  int ui0 = 0, ui1 = grid.width, uj0 = 0, uj1 = grid.height;  // still uncovered
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    if (k > 0) {
+      ui0 = grid.width, ui1 = 0, uj0 = grid.height, uj1 = 0;
+      for (int j = 0; j < grid.height; ++j) {
+        const float* row = covered.data() + static_cast<std::size_t>(j) * grid.width;
+        for (int i = 0; i < grid.width; ++i) {
+          if (row[i] >= kFull) continue;
+          ui0 = std::min(ui0, i);
+          ui1 = std::max(ui1, i + 1);
+          uj0 = std::min(uj0, j);
+          uj1 = j + 1;
+        }
       }
+      if (ui0 >= ui1) break;  // all covered
     }
-    if (i0 >= i1) break;  // all covered
+    const PixelRect reach = InputRect(mosaic.info(inputs[k]), body, mapping, grid);
+    const int i0 = std::max(ui0, reach.i0), i1 = std::min(ui1, reach.i1);
+    const int j0 = std::max(uj0, reach.j0), j1 = std::min(uj1, reach.j1);
+    if (i0 >= i1 || j0 >= j1) continue;
     const FaceGrid part{grid.face, grid.s0 + i0 * grid.step, grid.t0 + j0 * grid.step, grid.step,
                         i1 - i0, j1 - j0};
     const std::size_t part_pixels = static_cast<std::size_t>(part.width) * part.height;
