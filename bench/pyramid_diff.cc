@@ -54,10 +54,10 @@ int main(int argc, char** argv) {
               max_diff = std::fabs(x - y);
               const int size = ta->size, ch = ta->channels;
               const std::size_t px = k / ch;
-              const int b = ma.format.layout.border, n = ma.format.layout.tile_size;
+              const int bd = ma.format.layout.border, n = ma.format.layout.tile_size;
               const double tiles = key.tiles_per_side();
-              const double ps = (key.x() + (static_cast<double>(px % size) + 0.5 - b) / n) / tiles;
-              const double pt = (key.y() + (static_cast<double>(px / size) + 0.5 - b) / n) / tiles;
+              const double ps = (key.x() + (static_cast<double>(px % size) + 0.5 - bd) / n) / tiles;
+              const double pt = (key.y() + (static_cast<double>(px / size) + 0.5 - bd) / n) / tiles;
               const planet::FaceUV<double> uv =
                   planet::UnfoldAdjusted(key.face(), planet::SToU(ps), planet::TToV(pt));
               const planet::LatLon ll = planet::FaceUVToLatLon(ma.GetBody(), ma.GetMapping(), uv);
