@@ -11,6 +11,7 @@
 
 #include "planet/raster.h"
 #include <OpenImageIO/imageio.h>
+#include <sqlite3.h>
 
 namespace planet {
 namespace {
@@ -200,6 +201,49 @@ TEST(Manifest, JsonRoundTripsAndRejectsOtherVersions) {
   EXPECT_THROW(PyramidManifest::FromJson(R"({"format":"planet-pyramid"})", "m"), InputError);
 }
 
+// The message FromJson gives for `json`, or "accepted".
+std::string ManifestError(const std::string& json) {
+  try {
+    PyramidManifest::FromJson(json, "m");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "accepted";
+}
+
+// SampleManifest's JSON with the text `from` (once) replaced by `to`.
+std::string EditedManifest(const std::string& from, const std::string& to) {
+  std::string json = SampleManifest().ToJson();
+  const std::size_t at = json.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  return at == std::string::npos ? json : json.replace(at, from.size(), to);
+}
+
+// Regression: integers were read with get<int>(), which
+// converts a float such as 1e300 with undefined behaviour, and tile sizes
+// were not bounded, so a reader sized its buffers by whatever a file said.
+TEST(Manifest, RefusesIntegersOutsideTheirRangesNamingTheField) {
+  EXPECT_EQ(ManifestError(EditedManifest("\"tile_size\": 128", "\"tile_size\": 1e300")),
+            "m: tile_size must be an integer in 64..1024, got 1e+300");
+  EXPECT_EQ(ManifestError(EditedManifest("\"tile_size\": 128", "\"tile_size\": 2048")),
+            "m: tile_size must be an integer in 64..1024, got 2048");
+  EXPECT_EQ(ManifestError(EditedManifest("\"tile_size\": 128", "\"tile_size\": 100")),
+            "m: tile_size must be a power of two in 64..1024, got 100");
+  EXPECT_EQ(ManifestError(EditedManifest("\"border\": 2", "\"border\": 0")),
+            "m: border must be an integer in 1..4, got 0");
+  EXPECT_EQ(ManifestError(EditedManifest("\"format_version\": 1", "\"format_version\": 1.0")),
+            "m: format_version must be an integer in 0..1073741824, got 1.0");
+  EXPECT_EQ(ManifestError(EditedManifest("\"max_level\": 1", "\"max_level\": -1")),
+            "m: max_level must be an integer in 0..30, got -1");
+  EXPECT_EQ(ManifestError(EditedManifest("\"tiles\": 2", "\"tiles\": 25")),
+            "m: a level's tiles must be an integer in 0..24, got 25");
+  EXPECT_EQ(ManifestError(EditedManifest("\"level\": 1", "\"level\": 7")),
+            "m: a level's level must be an integer in 0..1, got 7");
+  EXPECT_EQ(ManifestError(EditedManifest("\"size\": 1234", "\"size\": -1")),
+            "m: input size must be an integer in 0..9223372036854775807, got -1");
+  EXPECT_EQ(ManifestError(SampleManifest().ToJson()), "accepted");
+}
+
 // Writes three tiles (in the given order) and finishes the store.
 void WriteStore(StoreFormat store, const fs::path& staging, const fs::path& out,
                 const std::vector<TileKey>& order) {
@@ -255,6 +299,49 @@ TEST(Stores, BothFormatsReadBackTheSameTilesAndArchivesIgnoreInsertionOrder) {
   EXPECT_THROW(TileStore::Open((d / "missing").string()), InputError);
   std::ofstream((d / "junk.bin").string()) << "not a pyramid";
   EXPECT_THROW(TileStore::Open((d / "junk.bin").string()), InputError);
+  fs::remove_all(d);
+}
+
+// Runs `sql` on the SQLite file at `path`.
+void ExecSql(const fs::path& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  char* err = nullptr;
+  EXPECT_EQ(sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err), SQLITE_OK) << (err ? err : "");
+  sqlite3_free(err);
+  sqlite3_close(db);
+}
+
+// Regression: rows whose id is no tile (or a tile of another
+// level than the row says) were listed by TileIds, and a reader turning ids
+// into keys threw std::invalid_argument; a NULL manifest value was read
+// through a null pointer.
+TEST(Stores, ArchiveReaderSkipsRowsThatAreNoTileAndRefusesANullManifest) {
+  const fs::path d = TempDir("hostile");
+  std::vector<TileKey> keys;
+  for (Face f = 0; f < 6; ++f) keys.emplace_back(f, 0, 0, 0);
+  WriteStore(StoreFormat::kArchive, d / "a.partial", d / "a.sqlite", keys);
+  ExecSql(d / "a.sqlite",
+          "INSERT INTO tiles (id, level, data) VALUES (0, 0, x'00'), (" +
+              std::to_string(static_cast<std::int64_t>(TileKey(1, 1, 0, 0).id())) +
+              ", 0, x'00')");
+  {
+    auto s = TileStore::Open((d / "a.sqlite").string());
+    const auto ids = s->TileIds(0);
+    EXPECT_EQ(ids.size(), 6u);
+    for (std::uint64_t id : ids) EXPECT_EQ(TileKey::FromId(id).level(), 0);
+  }
+  // A file with the archive's tables but a NULL manifest (no NOT NULL).
+  ExecSql(d / "null.sqlite",
+          "CREATE TABLE metadata (name TEXT, value TEXT); INSERT INTO metadata VALUES "
+          "('manifest', NULL); CREATE TABLE tiles (id INTEGER PRIMARY KEY, level INTEGER, data "
+          "BLOB, min REAL, max REAL)");
+  try {
+    TileStore::Open((d / "null.sqlite").string());
+    ADD_FAILURE() << "a NULL manifest was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "'" + (d / "null.sqlite").string() + "': the archive has no manifest");
+  }
   fs::remove_all(d);
 }
 

@@ -240,7 +240,10 @@ class ArchiveStore final : public TileStore {
     std::vector<std::uint64_t> ids;
     int rc;
     while ((rc = sqlite3_step(st.s)) == SQLITE_ROW) {
-      ids.push_back(static_cast<std::uint64_t>(sqlite3_column_int64(st.s, 0)));
+      // Rows whose id is no tile of this level are not tiles (verify
+      // reports the count mismatch), as stray files in a directory.
+      const auto id = static_cast<std::uint64_t>(sqlite3_column_int64(st.s, 0));
+      if (TileKey::IsValidId(id) && TileKey::FromId(id).level() == level) ids.push_back(id);
     }
     if (rc != SQLITE_DONE) throw InputError("cannot read '" + db_->path + "'");
     std::sort(ids.begin(), ids.end());
@@ -378,12 +381,16 @@ class ArchiveWriter final : public TileWriter {
               const std::string& final_path) override {
     Flush();
     db_.reset();  // checkpoints the WAL into the staging file
-    const std::string tmp = final_path + ".tmp-" + std::to_string(getpid());
+    // Packed inside the staging directory (the same file system as the
+    // output), so that a build killed while packing leaves nothing beside
+    // the output, and a resume removes the half-packed file.
+    const std::string tmp =
+        (staging_ / ("archive.sqlite.tmp-" + std::to_string(getpid()))).string();
     fs::remove(tmp);
     {
       Db out(tmp, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
-      // Fixed page size and no journal file beside the output; the file is
-      // renamed into place only when complete, so a crash leaves only tmp.
+      // Fixed page size and no journal file; the file is renamed into place
+      // only when complete.
       out.Exec("PRAGMA page_size=4096; PRAGMA journal_mode=OFF; PRAGMA synchronous=OFF;");
       out.Exec("BEGIN");
       out.Exec("CREATE TABLE metadata (name TEXT PRIMARY KEY, value TEXT NOT NULL)");
@@ -402,7 +409,9 @@ class ArchiveWriter final : public TileWriter {
         for (const auto& [k, v] : rows) {
           sqlite3_bind_text(st.s, 1, k.c_str(), -1, SQLITE_TRANSIENT);
           sqlite3_bind_text(st.s, 2, v.c_str(), -1, SQLITE_TRANSIENT);
-          if (sqlite3_step(st.s) != SQLITE_DONE) throw std::runtime_error("SQLite: insert failed");
+          if (sqlite3_step(st.s) != SQLITE_DONE) {
+            throw std::runtime_error("SQLite '" + tmp + "': " + sqlite3_errmsg(out.db));
+          }
           sqlite3_reset(st.s);
         }
       }
@@ -410,7 +419,16 @@ class ArchiveWriter final : public TileWriter {
       // so the packed table takes them from `ranges`, not from staging.
       std::unordered_map<std::uint64_t, TileValueRange> by_id;
       for (const auto& [t, r] : ranges) by_id[t.id()] = r;
-      out.Exec("ATTACH DATABASE '" + (staging_ / kStagingDbName).string() + "' AS staging");
+      {
+        // Bound, not spliced into the SQL: the path may hold quotes.
+        Stmt attach(out, "ATTACH DATABASE ? AS staging");
+        const std::string staging_db = (staging_ / kStagingDbName).string();
+        sqlite3_bind_text(attach.s, 1, staging_db.c_str(), -1, SQLITE_TRANSIENT);
+        if (sqlite3_step(attach.s) != SQLITE_DONE) {
+          throw std::runtime_error("SQLite: cannot attach '" + staging_db + "': " +
+                                   sqlite3_errmsg(out.db));
+        }
+      }
       {
         Stmt read(out, "SELECT id, level, data FROM staging.tiles ORDER BY id");
         Stmt write(out, "INSERT INTO tiles (id, level, data, min, max) VALUES (?, ?, ?, ?, ?)");
@@ -548,6 +566,32 @@ std::string PyramidManifest::ToJson() const {
   return j.dump(2) + "\n";
 }
 
+namespace {
+
+// An integer field in [lo, hi]. nlohmann's get<int>() would convert a float
+// (1e300: undefined behaviour) or wrap a large integer; a manifest's
+// integers are checked instead.
+std::int64_t IntegerIn(const nlohmann::json& j, const std::string& what, const char* name,
+                       std::int64_t lo, std::int64_t hi) {
+  bool ok = false;
+  std::int64_t v = 0;
+  if (j.is_number_unsigned()) {
+    const std::uint64_t u = j.get<std::uint64_t>();
+    ok = hi >= 0 && u <= static_cast<std::uint64_t>(hi);
+    v = ok ? static_cast<std::int64_t>(u) : 0;
+  } else if (j.is_number_integer()) {
+    v = j.get<std::int64_t>();
+    ok = v <= hi;
+  }
+  if (!ok || v < lo) {
+    throw InputError(what + ": " + name + " must be an integer in " + std::to_string(lo) + ".." +
+                     std::to_string(hi) + ", got " + j.dump().substr(0, 40));
+  }
+  return v;
+}
+
+}  // namespace
+
 PyramidManifest PyramidManifest::FromJson(std::string_view text, const std::string& what) {
   nlohmann::json j;
   try {
@@ -560,7 +604,8 @@ PyramidManifest PyramidManifest::FromJson(std::string_view text, const std::stri
     if (j.value("format", "") != "planet-pyramid") {
       throw InputError(what + ": not a planet-pyramid manifest");
     }
-    m.format_version = j.at("format_version").get<int>();
+    m.format_version = static_cast<int>(
+        IntegerIn(j.at("format_version"), what, "format_version", 0, 1 << 30));
     if (m.format_version != kPyramidFormatVersion) {
       throw InputError(what + ": format version " + std::to_string(m.format_version) +
                        " is not supported (this library reads version " +
@@ -569,10 +614,19 @@ PyramidManifest PyramidManifest::FromJson(std::string_view text, const std::stri
     m.body = j.at("body").get<std::string>();
     m.mapping = j.at("mapping").at("method").get<std::string>();
     if (!j.at("mapping").at("param").is_null()) m.mapping_param = j["mapping"]["param"].get<double>();
-    m.format.layout.tile_size = j.at("tile_size").get<int>();
-    m.format.layout.border = j.at("border").get<int>();
-    m.min_level = j.at("min_level").get<int>();
-    m.max_level = j.at("max_level").get<int>();
+    // The sizes libplanet writes (PyramidBuildOptions::Validate); anything
+    // else is refused before a reader sizes buffers by it.
+    m.format.layout.tile_size =
+        static_cast<int>(IntegerIn(j.at("tile_size"), what, "tile_size", 64, 1024));
+    if ((m.format.layout.tile_size & (m.format.layout.tile_size - 1)) != 0) {
+      throw InputError(what + ": tile_size must be a power of two in 64..1024, got " +
+                       std::to_string(m.format.layout.tile_size));
+    }
+    m.format.layout.border = static_cast<int>(IntegerIn(j.at("border"), what, "border", 1, 4));
+    m.min_level = static_cast<int>(
+        IntegerIn(j.at("min_level"), what, "min_level", 0, TileKey::kMaxLevel));
+    m.max_level = static_cast<int>(
+        IntegerIn(j.at("max_level"), what, "max_level", 0, TileKey::kMaxLevel));
     m.kind = j.at("kind").get<std::string>();
     const auto type = ParseTileDataType(j.at("data_type").get<std::string>());
     const auto enc = ParseTileEncoding(j.at("encoding").get<std::string>());
@@ -601,10 +655,16 @@ PyramidManifest PyramidManifest::FromJson(std::string_view text, const std::stri
     m.east = c.at("east").get<double>();
     m.north = c.at("north").get<double>();
     for (const auto& l : j.at("levels")) {
-      m.levels.push_back({l.at("level").get<int>(), l.at("tiles").get<std::uint64_t>()});
+      const int level = static_cast<int>(
+          IntegerIn(l.at("level"), what, "a level's level", m.min_level, m.max_level));
+      // At most every tile of the level: 6 * 4^level.
+      const auto tiles = static_cast<std::uint64_t>(IntegerIn(
+          l.at("tiles"), what, "a level's tiles", 0, std::int64_t{6} << (2 * level)));
+      m.levels.push_back({level, tiles});
     }
     m.input_name = j.at("input").at("name").get<std::string>();
-    m.input_size = j.at("input").at("size").get<std::uint64_t>();
+    m.input_size = static_cast<std::uint64_t>(IntegerIn(
+        j.at("input").at("size"), what, "input size", 0, std::numeric_limits<std::int64_t>::max()));
     m.input_crc32 = j.at("input").at("crc32").get<std::string>();
     m.build_options = j.at("build").dump();
   } catch (const nlohmann::json::exception& e) {
@@ -648,10 +708,14 @@ std::unique_ptr<TileStore> TileStore::Open(const std::string& path) {
   std::string json;
   {
     Stmt q(*db, "SELECT value FROM metadata WHERE name = 'manifest'");
-    if (sqlite3_step(q.s) != SQLITE_ROW) {
-      throw InputError("'" + path + "': the archive has no manifest");
+    const int rc = sqlite3_step(q.s);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
+      throw InputError("cannot read SQLite archive '" + path + "': " + sqlite3_errmsg(db->db));
     }
-    json = reinterpret_cast<const char*>(sqlite3_column_text(q.s, 0));
+    const unsigned char* text = rc == SQLITE_ROW ? sqlite3_column_text(q.s, 0) : nullptr;
+    if (!text) throw InputError("'" + path + "': the archive has no manifest");
+    json.assign(reinterpret_cast<const char*>(text),
+                static_cast<std::size_t>(sqlite3_column_bytes(q.s, 0)));
   }
   PyramidManifest m = PyramidManifest::FromJson(json, path + " (manifest)");
   return std::make_unique<ArchiveStore>(std::move(db), std::move(m));
