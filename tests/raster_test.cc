@@ -242,6 +242,21 @@ TEST_F(RasterTest, RefusesBadInputWithOneClearMessage) {
                 "': corrupt or truncated TIFF file: its directory cannot be read");
 }
 
+// The TIFF directory scan (tag types, image size) reads every layout of
+// the file: little- and big-endian, classic and BigTIFF.
+TEST_F(RasterTest, ReadsBigEndianAndBigTiffFilesAlike) {
+  for (const char* mode : {"w", "wb", "w8", "wb8"}) {
+    TestTiff t = Small();
+    t.mode = mode;
+    WriteTestTiff(Path("t.tif"), t);
+    auto r = RasterSource::Open(Path("t.tif"));
+    EXPECT_EQ(r->spec().width, 8) << mode;
+    EXPECT_EQ(r->spec().height, 4) << mode;
+    EXPECT_DOUBLE_EQ(r->spec().geo.lon_step, 45) << mode;
+    EXPECT_EQ(r->PixelValues(3, 2)[0], 23) << mode;
+  }
+}
+
 TEST(Extent, ParsesAndValidates) {
   const Extent e = Extent::Parse("-10,20.5,30,40");
   EXPECT_EQ(e.west, -10);

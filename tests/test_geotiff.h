@@ -33,10 +33,11 @@ struct TestTiff {
   std::optional<std::string> gdal_metadata;           ///< GDAL_METADATA XML
   int tile = 0;                   ///< tile side (0: strips)
   int rows_per_strip = 1;
+  const char* mode = "w";         ///< libtiff's open mode: "wb" big-endian, "w8" BigTIFF
 };
 
 inline void WriteTestTiff(const std::string& path, const TestTiff& t) {
-  TIFF* tif = XTIFFOpen(path.c_str(), "w");
+  TIFF* tif = XTIFFOpen(path.c_str(), t.mode);
   if (!tif) throw std::runtime_error("cannot write " + path);
   TIFFSetField(tif, TIFFTAG_IMAGEWIDTH, t.width);
   TIFFSetField(tif, TIFFTAG_IMAGELENGTH, t.height);

@@ -7,8 +7,10 @@
 #include <sys/stat.h>
 #include <tiffio.h>
 
+#include <array>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <memory>
 #include <string>
 
@@ -101,7 +103,91 @@ void CheckStripsInsideFile(TIFF* tif, const std::string& path) {
   }
 }
 
+// TIFF field types (TIFF 6.0 section 2; BigTIFF adds 16..18).
+const char* TiffTypeName(unsigned type) {
+  static constexpr std::array<const char*, 19> kNames = {
+      "type 0", "BYTE",  "ASCII",  "SHORT",     "LONG",  "RATIONAL", "SBYTE",
+      "UNDEFINED", "SSHORT", "SLONG", "SRATIONAL", "FLOAT", "DOUBLE", "IFD",
+      "type 14", "type 15", "LONG8", "SLONG8", "IFD8"};
+  return type < kNames.size() ? kNames[type] : "an unknown type";
+}
+
+// The tags libplanet relies on and the types the specifications allow for
+// them (bit t set: type t allowed).
+struct ExpectedTag {
+  std::uint16_t tag;
+  const char* name;
+  std::uint32_t types;
+  const char* allowed;
+};
+constexpr std::uint32_t Bit(unsigned type) { return 1u << type; }
+constexpr ExpectedTag kExpectedTags[] = {
+    {256, "ImageWidth", Bit(3) | Bit(4) | Bit(16), "SHORT or LONG"},
+    {257, "ImageLength", Bit(3) | Bit(4) | Bit(16), "SHORT or LONG"},
+    {258, "BitsPerSample", Bit(3), "SHORT"},
+    {277, "SamplesPerPixel", Bit(3), "SHORT"},
+    {339, "SampleFormat", Bit(3), "SHORT"},
+    {33550, "ModelPixelScale", Bit(12), "DOUBLE"},
+    {33922, "ModelTiepoint", Bit(12), "DOUBLE"},
+    {34264, "ModelTransformation", Bit(12), "DOUBLE"},
+    {34735, "GeoKeyDirectory", Bit(3), "SHORT"},
+    {34736, "GeoDoubleParams", Bit(12), "DOUBLE"},
+    {34737, "GeoAsciiParams", Bit(2), "ASCII"},
+    {42112, "GDAL_METADATA", Bit(2), "ASCII"},
+    {42113, "GDAL_NODATA", Bit(2), "ASCII"},
+};
+
 }  // namespace
+
+TiffDirectoryScan ScanTiffDirectory(const std::string& path) {
+  TiffDirectoryScan scan;
+  std::ifstream in(path, std::ios::binary);
+  unsigned char header[16] = {};
+  if (!in.read(reinterpret_cast<char*>(header), 8)) return scan;
+  const bool little = header[0] == 'I' && header[1] == 'I';
+  if (!little && !(header[0] == 'M' && header[1] == 'M')) return scan;
+  // Unsigned integer of n bytes at p in the file's byte order.
+  auto get = [little](const unsigned char* p, int n) {
+    std::uint64_t v = 0;
+    for (int i = 0; i < n; ++i) v |= std::uint64_t{p[little ? i : n - 1 - i]} << (8 * i);
+    return v;
+  };
+  const std::uint64_t version = get(header + 2, 2);
+  const bool big = version == 43;
+  if (version != 42 && !big) return scan;
+  if (big && !in.read(reinterpret_cast<char*>(header + 8), 8)) return scan;
+  const std::uint64_t ifd = big ? get(header + 8, 8) : get(header + 4, 4);
+  const int count_size = big ? 8 : 2, entry_size = big ? 20 : 12, value_size = big ? 8 : 4;
+  unsigned char count_bytes[8] = {};
+  in.seekg(static_cast<std::streamoff>(std::min<std::uint64_t>(ifd, 1ull << 62)));
+  if (!in || !in.read(reinterpret_cast<char*>(count_bytes), count_size)) return scan;
+  const std::uint64_t count = get(count_bytes, count_size);
+  if (count == 0 || count > 4096) return scan;  // libtiff refuses such a directory itself
+  std::vector<unsigned char> entries(count * entry_size);
+  if (!in.read(reinterpret_cast<char*>(entries.data()), static_cast<std::streamsize>(entries.size()))) {
+    return scan;
+  }
+  scan.read = true;
+  for (std::uint64_t k = 0; k < count; ++k) {
+    const unsigned char* e = entries.data() + k * entry_size;
+    const auto tag = static_cast<std::uint16_t>(get(e, 2));
+    const auto type = static_cast<unsigned>(get(e + 2, 2));
+    for (const ExpectedTag& x : kExpectedTags) {
+      if (x.tag != tag) continue;
+      if (type >= 32 || !(x.types & Bit(type))) {
+        throw InputError(Quote(path) + ": TIFF tag " + x.name + " (" + std::to_string(tag) +
+                         ") has type " + TiffTypeName(type) + "; the specification requires " +
+                         x.allowed);
+      }
+    }
+    if (tag == 256 || tag == 257) {
+      const int n = type == 3 ? 2 : type == 4 ? 4 : 8;
+      const std::uint64_t v = n <= value_size ? get(e + 4 + value_size, n) : 0;
+      (tag == 256 ? scan.width : scan.height) = v;
+    }
+  }
+  return scan;
+}
 
 GeoTiffInfo ReadGeoTiff(const std::string& path, int width, int height) {
   SilenceLibtiff();

@@ -2,6 +2,7 @@
 // libtiff (OpenImageIO exposes none of it). Private to the library.
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -15,6 +16,23 @@ struct GeoTiffInfo {
   std::optional<double> nodata;
   double scale = 1, offset = 0;
 };
+
+/// What ScanTiffDirectory found in a TIFF's first image directory.
+struct TiffDirectoryScan {
+  bool read = false;  ///< the directory lies inside the file and was read
+  std::uint64_t width = 0, height = 0;  ///< ImageWidth, ImageLength (0 if absent)
+};
+
+/// Reads the first image directory of the TIFF at `path` byte by byte
+/// (classic TIFF and BigTIFF, either byte order), before libtiff and
+/// OpenImageIO see it, because both silently skip a tag of the wrong type
+/// or refuse the file with a vague message. Throws InputError naming the
+/// tag when a tag libplanet relies on (image size and sample layout,
+/// GeoTIFF georeferencing, GDAL nodata and metadata) has a type the TIFF 6.0
+/// or GeoTIFF 1.1 specification does not allow for it. A directory that
+/// cannot be read is not an error here (`read` is false): opening the file
+/// reports it.
+TiffDirectoryScan ScanTiffDirectory(const std::string& path);
 
 /// Reads the georeferencing of the TIFF at `path` (width x height pixels)
 /// and checks that its strips or tiles lie inside the file. Throws

@@ -29,6 +29,14 @@ std::string Quote(const std::string& path) { return "'" + path + "'"; }
 constexpr long long kMaxSide = 1LL << 22;
 constexpr long long kMaxPixels = 1LL << 41;
 
+// The message for a raster of `width` x `height` pixels that is refused.
+template <typename Int>
+std::string UnusableSize(const std::string& path, Int width, Int height) {
+  return Quote(path) + ": unusable size " + std::to_string(width) + " x " +
+         std::to_string(height) + " pixels (each side must be 1.." + std::to_string(kMaxSide) +
+         ", at most " + std::to_string(kMaxPixels) + " pixels in all)";
+}
+
 // sRGB transfer function, decoded to linear light.
 float SrgbToLinear(float c) { return static_cast<float>(detail::SrgbToLinear(c)); }
 
@@ -146,6 +154,17 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   }
   if (st.st_size == 0) throw InputError(Quote(path) + ": empty file, not an image");
 
+  // TIFFs: tag types and the image size first, from the directory itself:
+  // libtiff and OpenImageIO skip a mistyped tag silently and refuse absurd
+  // sizes with a vague message.
+  const detail::TiffDirectoryScan scan = detail::ScanTiffDirectory(path);
+  constexpr auto kSide = static_cast<std::uint64_t>(kMaxSide);
+  if (scan.read && (scan.width < 1 || scan.height < 1 || scan.width > kSide ||
+                    scan.height > kSide ||
+                    scan.width * scan.height > static_cast<std::uint64_t>(kMaxPixels))) {
+    throw InputError(UnusableSize(path, scan.width, scan.height));
+  }
+
   std::unique_ptr<RasterSource> source(new RasterSource());
   Impl& impl = *source->impl_;
   impl.warn = options.warn;
@@ -175,9 +194,7 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   spec.channels = s.nchannels;
   if (s.width <= 0 || s.height <= 0 || s.width > kMaxSide || s.height > kMaxSide ||
       static_cast<long long>(s.width) * s.height > kMaxPixels) {
-    throw InputError(Quote(path) + ": unusable size " + std::to_string(s.width) + " x " +
-                     std::to_string(s.height) + " pixels (each side must be 1.." +
-                     std::to_string(kMaxSide) + ")");
+    throw InputError(UnusableSize(path, s.width, s.height));
   }
   if (s.nchannels < 1 || s.nchannels > 4) {
     throw InputError(Quote(path) + ": " + std::to_string(s.nchannels) +
