@@ -446,6 +446,8 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
         throw std::invalid_argument("--resume: '" + o.output +
                                     "' was built from another input or with other options");
       }
+      // A build killed between its final rename and removing build.json.
+      if (fs::is_directory(final_path)) fs::remove(final_path / kBuildOptionsName);
       result.manifest = existing->manifest();
       result.already_complete = true;
       result.timings.wall = std::chrono::duration<double>(Clock::now() - start).count();
@@ -717,11 +719,28 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
       hi = std::max(hi, static_cast<double>(r.max));
     }
   }
+  if (!o.imagery && !(lo <= hi)) {
+    // Elevation without a single valid value: a pyramid of nothing (a
+    // wrong nodata value, or a file of NaNs) helps no one.
+    writer.reset();
+    fs::remove_all(staging);
+    std::string nodata;
+    if (spec.nodata) {
+      char text[64];
+      std::snprintf(text, sizeof text, "the nodata value %.17g, ", *spec.nodata);
+      nodata = text;
+    }
+    throw InputError("'" + spec.path + "': every pixel is no data (" + nodata +
+                     "NaN or infinite): the pyramid would hold nothing");
+  }
   m.value_min = lo <= hi ? lo : std::numeric_limits<double>::quiet_NaN();
   m.value_max = lo <= hi ? hi : std::numeric_limits<double>::quiet_NaN();
   const auto t0 = Clock::now();
-  fs::remove(staging / kBuildOptionsName);
   writer->Finish(m, ranges, o.output);
+  // build.json marks a staging directory; a directory pyramid was that
+  // directory until the rename (kept until then, so that a build killed
+  // while finishing resumes).
+  if (o.store == StoreFormat::kDirectory) fs::remove(final_path / kBuildOptionsName);
   t_write.Add(t0);
 
   result.tiles_written = written;
