@@ -33,7 +33,11 @@ add_test(NAME package.install
   COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${PLANET_CONSUMER_DIR}/prefix)
 add_test(NAME package.find_package
   COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/consumer -B ${PLANET_CONSUMER_DIR}/build
-          -DCMAKE_PREFIX_PATH=${PLANET_CONSUMER_DIR}/prefix -DCMAKE_BUILD_TYPE=Release)
+          -DCMAKE_PREFIX_PATH=${PLANET_CONSUMER_DIR}/prefix -DCMAKE_BUILD_TYPE=Release
+          # An instrumented (sanitizer) libplanet links only into code built alike.
+          -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+          "-DCMAKE_CXX_FLAGS=${PLANET_SANITIZER_FLAGS_STRING}"
+          "-DCMAKE_EXE_LINKER_FLAGS=${PLANET_SANITIZER_FLAGS_STRING}")
 add_test(NAME package.build
   COMMAND ${CMAKE_COMMAND} --build ${PLANET_CONSUMER_DIR}/build)
 add_test(NAME package.run COMMAND ${PLANET_CONSUMER_DIR}/build/consumer)
@@ -64,3 +68,16 @@ if(PLANET_BUILD_TOOLS)
   planet_cli_test(cli_serve_test cli_serve_test.cc)
   target_link_libraries(server_test PRIVATE planet_server planet_geotiff nlohmann_json::nlohmann_json)
 endif()
+if(PLANET_BUILD_TOOLS)
+  # The corpus of broken inputs (tests/data/bad/) and what build says of each.
+  planet_cli_test(cli_bad_input_test cli_bad_input_test.cc)
+  target_compile_definitions(cli_bad_input_test PRIVATE
+    PLANET_BAD_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/bad")
+endif()
+# make_bad_inputs writes that corpus; the committed files must be what it writes.
+add_executable(make_bad_inputs make_bad_inputs.cc)
+target_link_libraries(make_bad_inputs PRIVATE planet_warnings)
+add_test(NAME bad_inputs.up_to_date
+  COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<TARGET_FILE:make_bad_inputs>
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bad_inputs -DCOMMITTED=${CMAKE_CURRENT_SOURCE_DIR}/data/bad
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_inputs.cmake)
