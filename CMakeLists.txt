@@ -15,8 +15,14 @@ endif()
 option(PLANET_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(PLANET_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(PLANET_BUILD_TOOLS "Build the planet-tile command line tool" ON)
+# Reliability builds (docs/reliability.md): sanitizers for every target of
+# the project, and the libFuzzer targets of fuzz/ (clang only).
+set(PLANET_SANITIZE "" CACHE STRING
+    "Sanitizers for all of the project's code, e.g. address,undefined (empty: none)")
+option(PLANET_BUILD_FUZZERS "Build the libFuzzer targets (needs clang)" OFF)
 
 include(GNUInstallDirs)
+include(cmake/PlanetSanitizers.cmake)
 include(cmake/PlanetDependencies.cmake)
 
 # Warnings for the project's own code only (not for imported targets).
@@ -33,4 +39,7 @@ if(PLANET_BUILD_TESTS)
 endif()
 if(PLANET_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(PLANET_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()

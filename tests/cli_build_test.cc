@@ -1,16 +1,22 @@
 // planet-tile build, info, verify, sample and query --pyramid, run as a user
 // would: real data in (ETOPO5, Blue Marble), small pyramids out.
 #include <gtest/gtest.h>
+#include <sched.h>
 #include <signal.h>
+#include <sys/mount.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <thread>
 
 #include "cli_test_util.h"
@@ -155,75 +161,224 @@ std::size_t CountFiles(const fs::path& root, const std::string& ext) {
   return n;
 }
 
-TEST_F(CliBuild, KilledDirectoryBuildLeavesOnlyWholeTilesAndResumesToTheSameBytes) {
-  const std::vector<std::string> opts = {"-j", "1", "--max-level", "3"};
-  ASSERT_EQ(RunPlanetTile(Build("ref", opts)).status, 0);
-  const fs::path staging = Path("p.partial");
-  ASSERT_TRUE(KillWhen(Build("p", opts), [&] { return CountFiles(staging, ".f32s") >= 40; }))
-      << "the build finished before it could be killed";
-  ASSERT_TRUE(fs::exists(staging));
-  EXPECT_FALSE(fs::exists(Path("p")));
-  // Every tile that looks complete is: it decodes at full size.
-  TileFormat f;
-  f.layout = {64, 1};
-  std::size_t whole = 0;
-  for (const auto& e : fs::recursive_directory_iterator(staging)) {
-    if (e.path().extension() != ".f32s") continue;
-    std::ifstream in(e.path(), std::ios::binary);
-    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
-                                          std::istreambuf_iterator<char>());
-    EXPECT_NO_THROW(DecodeTile(f, bytes, e.path().string()));
-    ++whole;
+// Whether any file directly in `dir` has a name containing `part`.
+bool HasFileNamed(const fs::path& dir, const std::string& part) {
+  std::error_code ec;
+  for (fs::directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->path().filename().string().find(part) != std::string::npos) return true;
   }
-  EXPECT_GE(whole, 40u);
-  // Without --resume or --force the interrupted build is not touched.
-  const auto refused = RunPlanetTile(Build("p", opts));
-  EXPECT_EQ(refused.status, 2);
-  EXPECT_NE(refused.err.find("--resume"), std::string::npos) << refused.err;
-  std::vector<std::string> resume = opts;
-  resume.push_back("--resume");
-  const auto r = RunPlanetTile(Build("p", resume));
-  ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("kept from the interrupted build"), std::string::npos);
-  EXPECT_FALSE(fs::exists(staging));
-  EXPECT_TRUE(Contents(Path("p")) == Contents(Path("ref")));
-  // Resuming a finished build has nothing to do; other options are refused.
-  const auto again = RunPlanetTile(Build("p", resume));
-  EXPECT_EQ(again.status, 0) << again.err;
-  EXPECT_NE(again.out.find("already complete"), std::string::npos);
-  const auto other = RunPlanetTile(Build("p", {"--resume", "--border", "2"}));
-  EXPECT_EQ(other.status, 2);
-  EXPECT_NE(other.err.find("other options"), std::string::npos) << other.err;
+  return false;
 }
 
-TEST_F(CliBuild, KilledArchiveBuildResumesToTheSameBytes) {
+// Committed rows of the staging archive `db` (read as SQLite would).
+int CommittedRows(const std::string& db_path) {
+  if (!fs::exists(db_path)) return 0;
+  sqlite3* db = nullptr;
+  int rows = 0;
+  if (sqlite3_open_v2(db_path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* st = nullptr;
+    if (sqlite3_prepare_v2(db, "SELECT count(*) FROM tiles", -1, &st, nullptr) == SQLITE_OK &&
+        sqlite3_step(st) == SQLITE_ROW) {
+      rows = sqlite3_column_int(st, 0);
+    }
+    sqlite3_finalize(st);
+  }
+  sqlite3_close(db);
+  return rows;
+}
+
+// Every tile file under `root` that looks complete decodes at full size.
+std::size_t ExpectWholeTiles(const fs::path& root, const TileFormat& f) {
+  std::size_t whole = 0;
+  std::error_code ec;
+  for (fs::recursive_directory_iterator it(root, ec), end; !ec && it != end; it.increment(ec)) {
+    if (it->path().extension() != std::string(".") + f.extension()) continue;
+    std::ifstream in(it->path(), std::ios::binary);
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                          std::istreambuf_iterator<char>());
+    EXPECT_NO_THROW(DecodeTile(f, bytes, it->path().string())) << it->path();
+    ++whole;
+  }
+  return whole;
+}
+
+// A build killed with SIGKILL at several points (docs/reliability.md): as
+// soon as its staging directory appears, with tiles half written, near the
+// end, and (archives) while packing the final file. Each time nothing
+// beside the staging directory appears, every tile that looks complete is,
+// and --resume gives exactly the bytes of an uninterrupted build.
+struct KillPoint {
+  const char* name;
+  std::function<bool(const fs::path& staging)> ready;
+};
+
+TEST_F(CliBuild, KilledDirectoryBuildsResumeToTheSameBytesFromEveryKillPoint) {
+  const std::vector<std::string> opts = {"-j", "1", "--max-level", "3"};
+  ASSERT_EQ(RunPlanetTile(Build("ref", opts)).status, 0);
+  const auto ref = Contents(Path("ref"));
+  TileFormat f;
+  f.layout = {64, 1};
+  const KillPoint points[] = {
+      {"early", [](const fs::path& s) { return fs::exists(s); }},
+      {"middle", [](const fs::path& s) { return CountFiles(s, ".f32s") >= 40; }},
+      {"late", [](const fs::path& s) { return CountFiles(s, ".f32s") >= 440; }},  // of 510
+  };
+  for (const KillPoint& point : points) {
+    SCOPED_TRACE(point.name);
+    const fs::path staging = Path("p.partial");
+    ASSERT_TRUE(KillWhen(Build("p", opts), [&] { return point.ready(staging); }))
+        << "the build finished before it could be killed";
+    EXPECT_FALSE(fs::exists(Path("p")));
+    EXPECT_FALSE(HasFileNamed(dir_, ".tmp-"));
+    ExpectWholeTiles(staging, f);
+    // Without --resume or --force the interrupted build is not touched.
+    const auto refused = RunPlanetTile(Build("p", opts));
+    EXPECT_EQ(refused.status, 2);
+    EXPECT_NE(refused.err.find("--resume"), std::string::npos) << refused.err;
+    std::vector<std::string> resume = opts;
+    resume.push_back("--resume");
+    const auto r = RunPlanetTile(Build("p", resume));
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_NE(r.out.find("kept from the interrupted build"), std::string::npos);
+    EXPECT_FALSE(fs::exists(staging));
+    EXPECT_TRUE(Contents(Path("p")) == ref);
+    if (std::string(point.name) == "middle") {
+      // Resuming a finished build has nothing to do; other options are refused.
+      const auto again = RunPlanetTile(Build("p", resume));
+      EXPECT_EQ(again.status, 0) << again.err;
+      EXPECT_NE(again.out.find("already complete"), std::string::npos);
+      const auto other = RunPlanetTile(Build("p", {"--resume", "--border", "2"}));
+      EXPECT_EQ(other.status, 2);
+      EXPECT_NE(other.err.find("other options"), std::string::npos) << other.err;
+    }
+    fs::remove_all(Path("p"));
+  }
+}
+
+TEST_F(CliBuild, KilledArchiveBuildsResumeToTheSameBytesFromEveryKillPoint) {
   const std::vector<std::string> opts = {"-j", "2", "--max-level", "3", "--format", "archive"};
   ASSERT_EQ(RunPlanetTile(Build("ref.sqlite", opts)).status, 0);
-  const std::string staging_db = Path("p.sqlite.partial/tiles.sqlite");
-  // Ready once a transaction of tiles is committed (read as SQLite would).
-  ASSERT_TRUE(KillWhen(Build("p.sqlite", opts), [&] {
-    if (!fs::exists(staging_db)) return false;
-    sqlite3* db = nullptr;
-    int rows = 0;
-    if (sqlite3_open_v2(staging_db.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
-      sqlite3_stmt* st = nullptr;
-      if (sqlite3_prepare_v2(db, "SELECT count(*) FROM tiles", -1, &st, nullptr) == SQLITE_OK &&
-          sqlite3_step(st) == SQLITE_ROW) {
-        rows = sqlite3_column_int(st, 0);
-      }
-      sqlite3_finalize(st);
+  const auto ref = Contents(Path("ref.sqlite"));
+  const KillPoint points[] = {
+      {"early", [](const fs::path& s) { return fs::exists(s); }},
+      {"middle", [](const fs::path& s) { return CommittedRows((s / "tiles.sqlite").string()) > 0; }},
+      // Packing the final file from the staging database (the commit).
+      {"commit", [](const fs::path& s) { return HasFileNamed(s, "archive.sqlite.tmp-"); }},
+  };
+  for (const KillPoint& point : points) {
+    SCOPED_TRACE(point.name);
+    const fs::path staging = Path("p.sqlite.partial");
+    ASSERT_TRUE(KillWhen(Build("p.sqlite", opts), [&] { return point.ready(staging); }))
+        << "the build finished before it could be killed";
+    EXPECT_FALSE(fs::exists(Path("p.sqlite")));
+    EXPECT_FALSE(HasFileNamed(dir_, ".tmp-")) << "a half-packed archive beside the output";
+    std::vector<std::string> resume = opts;
+    resume.push_back("--resume");
+    const auto r = RunPlanetTile(Build("p.sqlite", resume));
+    ASSERT_EQ(r.status, 0) << r.err;
+    if (std::string(point.name) == "commit") {
+      EXPECT_NE(r.out.find(", 0 written, 510 kept"), std::string::npos) << r.out;
     }
-    sqlite3_close(db);
-    return rows > 0;
-  })) << "the build finished before it could be killed";
-  EXPECT_FALSE(fs::exists(Path("p.sqlite")));
-  std::vector<std::string> resume = opts;
-  resume.push_back("--resume");
-  const auto r = RunPlanetTile(Build("p.sqlite", resume));
-  ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(r.out.find(", 0 kept"), std::string::npos) << r.out;
-  EXPECT_TRUE(Contents(Path("p.sqlite")) == Contents(Path("ref.sqlite")));
-  EXPECT_EQ(RunPlanetTile({"verify", Path("p.sqlite")}).status, 0);
+    EXPECT_FALSE(fs::exists(staging));
+    EXPECT_TRUE(Contents(Path("p.sqlite")) == ref);
+    EXPECT_EQ(RunPlanetTile({"verify", Path("p.sqlite")}).status, 0);
+    fs::remove(Path("p.sqlite"));
+  }
+  // Nothing is left over by any of the interrupted builds.
+  std::set<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir_)) names.insert(e.path().filename().string());
+  EXPECT_EQ(names, std::set<std::string>{"ref.sqlite"});
+}
+
+// A build that runs out of space (a file-size limit, RLIMIT_FSIZE, with
+// SIGXFSZ ignored so that writes fail with EFBIG as on a full disk) stops
+// with one clear message and exit status 1, leaves only whole tiles, and a
+// resume once there is room gives exactly the uninterrupted build's bytes.
+TEST_F(CliBuild, FileSizeLimitStopsTheBuildCleanlyAndResumeFinishesIt) {
+  for (const std::string format : {"directory", "archive"}) {
+    SCOPED_TRACE(format);
+    const std::string out = format == "archive" ? "p.sqlite" : "p";
+    const std::vector<std::string> opts = {"-j", "2", "--max-level", "2", "--format", format};
+    ASSERT_EQ(RunPlanetTile(Build("ref_" + out, opts)).status, 0);
+    // Directory: tiles are ~5 KB, build.json ~0.6 KB. Archive: the staging
+    // database outgrows 64 KB after its first commits.
+    const rlim_t limit = format == "archive" ? 64 << 10 : 2 << 10;
+    const auto r = testing::RunProgram(PLANET_TILE_PATH, Build(out, opts), "", [limit] {
+      signal(SIGXFSZ, SIG_IGN);
+      const rlimit l{limit, limit};
+      setrlimit(RLIMIT_FSIZE, &l);
+    });
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    // SQLite gives the system's reason where it keeps one.
+    EXPECT_NE(r.err.find(format == "archive" ? "disk I/O error" : "File too large"),
+              std::string::npos)
+        << r.err;
+    EXPECT_FALSE(fs::exists(Path(out)));
+    EXPECT_FALSE(HasFileNamed(dir_, ".tmp-"));
+    if (format == "directory") {
+      TileFormat f;
+      f.layout = {64, 1};
+      ExpectWholeTiles(Path(out + ".partial"), f);
+      EXPECT_FALSE(HasFileNamed(Path(out + ".partial"), ".tmp-"));
+    }
+    std::vector<std::string> resume = opts;
+    resume.push_back("--resume");
+    const auto again = RunPlanetTile(Build(out, resume));
+    ASSERT_EQ(again.status, 0) << again.err;
+    EXPECT_TRUE(Contents(Path(out)) == Contents(Path("ref_" + out)));
+  }
+}
+
+// The same on a disk that really fills up: a 256 KiB tmpfs mounted in a
+// mount namespace of this test's own (it needs CAP_SYS_ADMIN, as root in a
+// container has; without it the test is skipped and the file-size limit
+// test above still runs). Writes fail with ENOSPC; after a remount with
+// room, --resume finishes the build.
+TEST_F(CliBuild, FullDiskStopsTheBuildCleanlyAndResumeFinishesIt) {
+  if (unshare(CLONE_NEWNS) != 0) {
+    GTEST_SKIP() << "no mount namespace of its own (" << std::strerror(errno)
+                 << "): needs CAP_SYS_ADMIN";
+  }
+  // Keep the mounts out of the parent namespace.
+  ASSERT_EQ(mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr), 0) << std::strerror(errno);
+  const fs::path disk = dir_ / "disk";
+  fs::create_directories(disk);
+  if (mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=256k") != 0) {
+    GTEST_SKIP() << "cannot mount a tmpfs (" << std::strerror(errno) << ")";
+  }
+  struct Unmount {
+    fs::path at;
+    ~Unmount() { umount2(at.c_str(), MNT_DETACH); }
+  } unmount{disk};
+  for (const std::string format : {"directory", "archive"}) {
+    SCOPED_TRACE(format);
+    const std::string out = format == "archive" ? "p.sqlite" : "p";
+    const std::vector<std::string> opts = {"-j", "2", "--max-level", "2", "--format", format};
+    ASSERT_EQ(RunPlanetTile(Build("ref_" + out, opts)).status, 0);
+    const std::string target = "disk/" + out;
+    const auto r = RunPlanetTile(Build(target, opts));
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_NE(r.err.find(format == "archive" ? "database or disk is full" : "No space left on device"),
+              std::string::npos)
+        << r.err;
+    EXPECT_FALSE(fs::exists(Path(target)));
+    EXPECT_FALSE(HasFileNamed(disk, ".tmp-"));
+    if (format == "directory") {
+      TileFormat f;
+      f.layout = {64, 1};
+      ExpectWholeTiles(Path(target + ".partial"), f);
+    }
+    ASSERT_EQ(mount(nullptr, disk.c_str(), nullptr, MS_REMOUNT, "size=64m"), 0) << std::strerror(errno);
+    std::vector<std::string> resume = opts;
+    resume.push_back("--resume");
+    const auto again = RunPlanetTile(Build(target, resume));
+    ASSERT_EQ(again.status, 0) << again.err;
+    EXPECT_TRUE(Contents(Path(target)) == Contents(Path("ref_" + out)));
+    fs::remove_all(Path(target));
+    ASSERT_EQ(mount(nullptr, disk.c_str(), nullptr, MS_REMOUNT, "size=256k"), 0) << std::strerror(errno);
+  }
 }
 
 TEST_F(CliBuild, RefusesAnExistingOutputUnlessForced) {

@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -18,9 +19,11 @@ struct CommandResult {
   std::string err;
 };
 
-/// Runs `program args...` with `input` on its standard input.
+/// Runs `program args...` with `input` on its standard input. `in_child`,
+/// if set, runs in the child just before exec (to set limits or signals).
 inline CommandResult RunProgram(const std::string& program, const std::vector<std::string>& args,
-                                const std::string& input = "") {
+                                const std::string& input = "",
+                                const std::function<void()>& in_child = {}) {
   int in[2], out[2], err[2];
   if (pipe(in) != 0 || pipe(out) != 0 || pipe(err) != 0) return {};
   const pid_t pid = fork();
@@ -29,6 +32,7 @@ inline CommandResult RunProgram(const std::string& program, const std::vector<st
     dup2(out[1], 1);
     dup2(err[1], 2);
     for (int fd : {in[0], in[1], out[0], out[1], err[0], err[1]}) close(fd);
+    if (in_child) in_child();
     std::vector<char*> argv;
     argv.push_back(const_cast<char*>(program.c_str()));
     for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));

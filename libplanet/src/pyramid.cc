@@ -454,7 +454,10 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
       return result;
     }
   }
-  if (staging_exists) {
+  if (staging_exists && o.resume && !fs::exists(staging / kBuildOptionsName)) {
+    // Killed before it wrote build.json, i.e. before any tile: start afresh.
+    fs::remove_all(staging);
+  } else if (staging_exists) {
     if (o.resume) {
       const std::string saved = ReadText(staging / kBuildOptionsName);
       bool same = false;

@@ -68,12 +68,26 @@ std::string RangeLine(const TileKey& t, const TileValueRange& r) {
 // ---------------------------------------------------------------------------
 // SQLite helpers.
 
+// SQLite's message for the last error on `db`, with the operating system's
+// reason where there is one ("disk I/O error (File too large)").
+std::string SqliteError(sqlite3* db) {
+  if (!db) return "out of memory";
+  std::string why = sqlite3_errmsg(db);
+  // The system error is kept from the last failed system call: only I/O
+  // failures are explained by it.
+  const int code = sqlite3_errcode(db) & 0xff, err = sqlite3_system_errno(db);
+  if (err != 0 && (code == SQLITE_IOERR || code == SQLITE_FULL || code == SQLITE_CANTOPEN)) {
+    why += std::string(" (") + std::strerror(err) + ")";
+  }
+  return why;
+}
+
 struct Db {
   sqlite3* db = nullptr;
   std::string path;
   Db(const std::string& p, int flags) : path(p) {
     if (sqlite3_open_v2(p.c_str(), &db, flags, nullptr) != SQLITE_OK) {
-      const std::string why = db ? sqlite3_errmsg(db) : "out of memory";
+      const std::string why = SqliteError(db);
       sqlite3_close(db);
       db = nullptr;
       throw InputError("cannot open SQLite archive '" + p + "': " + why);
@@ -86,7 +100,7 @@ struct Db {
   void Exec(const std::string& sql) const {
     char* err = nullptr;
     if (sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-      const std::string why = err ? err : "unknown error";
+      const std::string why = SqliteError(db);
       sqlite3_free(err);
       throw std::runtime_error("SQLite '" + path + "': " + why + " (in: " + sql + ")");
     }
@@ -97,7 +111,7 @@ struct Stmt {
   sqlite3_stmt* s = nullptr;
   Stmt(const Db& db, const char* sql) {
     if (sqlite3_prepare_v2(db.db, sql, -1, &s, nullptr) != SQLITE_OK) {
-      throw InputError("SQLite '" + db.path + "': " + sqlite3_errmsg(db.db));
+      throw InputError("SQLite '" + db.path + "': " + SqliteError(db.db));
     }
   }
   ~Stmt() { sqlite3_finalize(s); }
@@ -227,7 +241,7 @@ class ArchiveStore final : public TileStore {
     const int rc = sqlite3_step(st);
     if (rc == SQLITE_DONE) return std::nullopt;
     if (rc != SQLITE_ROW) {
-      throw InputError("cannot read '" + db_->path + "': " + sqlite3_errmsg(db_->db));
+      throw InputError("cannot read '" + db_->path + "': " + SqliteError(db_->db));
     }
     const auto* p = static_cast<const std::uint8_t*>(sqlite3_column_blob(st, 0));
     const int n = sqlite3_column_bytes(st, 0);
@@ -410,7 +424,7 @@ class ArchiveWriter final : public TileWriter {
           sqlite3_bind_text(st.s, 1, k.c_str(), -1, SQLITE_TRANSIENT);
           sqlite3_bind_text(st.s, 2, v.c_str(), -1, SQLITE_TRANSIENT);
           if (sqlite3_step(st.s) != SQLITE_DONE) {
-            throw std::runtime_error("SQLite '" + tmp + "': " + sqlite3_errmsg(out.db));
+            throw std::runtime_error("SQLite '" + tmp + "': " + SqliteError(out.db));
           }
           sqlite3_reset(st.s);
         }
@@ -426,7 +440,7 @@ class ArchiveWriter final : public TileWriter {
         sqlite3_bind_text(attach.s, 1, staging_db.c_str(), -1, SQLITE_TRANSIENT);
         if (sqlite3_step(attach.s) != SQLITE_DONE) {
           throw std::runtime_error("SQLite: cannot attach '" + staging_db + "': " +
-                                   sqlite3_errmsg(out.db));
+                                   SqliteError(out.db));
         }
       }
       {
@@ -448,7 +462,7 @@ class ArchiveWriter final : public TileWriter {
             sqlite3_bind_null(write.s, 5);
           }
           if (sqlite3_step(write.s) != SQLITE_DONE) {
-            throw std::runtime_error("SQLite '" + tmp + "': " + sqlite3_errmsg(out.db));
+            throw std::runtime_error("SQLite '" + tmp + "': " + SqliteError(out.db));
           }
           sqlite3_reset(write.s);
         }
@@ -479,8 +493,12 @@ class ArchiveWriter final : public TileWriter {
       sqlite3_bind_blob(st.s, 3, enc.bytes.data(), static_cast<int>(enc.bytes.size()),
                         SQLITE_STATIC);
       if (sqlite3_step(st.s) != SQLITE_DONE) {
-        const std::string why = sqlite3_errmsg(db_->db);
-        db_->Exec("ROLLBACK");
+        const std::string why = SqliteError(db_->db);
+        // SQLite rolls back by itself on some errors (SQLITE_FULL, I/O
+        // errors); a second ROLLBACK would fail and hide `why`.
+        if (!sqlite3_get_autocommit(db_->db)) {
+          sqlite3_exec(db_->db, "ROLLBACK", nullptr, nullptr, nullptr);
+        }
         throw std::runtime_error("SQLite '" + db_->path + "': " + why);
       }
       sqlite3_reset(st.s);
@@ -710,7 +728,7 @@ std::unique_ptr<TileStore> TileStore::Open(const std::string& path) {
     Stmt q(*db, "SELECT value FROM metadata WHERE name = 'manifest'");
     const int rc = sqlite3_step(q.s);
     if (rc != SQLITE_ROW && rc != SQLITE_DONE) {
-      throw InputError("cannot read SQLite archive '" + path + "': " + sqlite3_errmsg(db->db));
+      throw InputError("cannot read SQLite archive '" + path + "': " + SqliteError(db->db));
     }
     const unsigned char* text = rc == SQLITE_ROW ? sqlite3_column_text(q.s, 0) : nullptr;
     if (!text) throw InputError("'" + path + "': the archive has no manifest");
