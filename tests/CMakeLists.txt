@@ -81,3 +81,21 @@ add_test(NAME bad_inputs.up_to_date
   COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<TARGET_FILE:make_bad_inputs>
           -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bad_inputs -DCOMMITTED=${CMAKE_CURRENT_SOURCE_DIR}/data/bad
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_inputs.cmake)
+if(PLANET_BUILD_TOOLS)
+  # The server soak (docs/reliability.md): valid, invalid and malicious
+  # requests from concurrent clients, plus wrk when installed.
+  add_executable(serve_soak serve_soak.cc)
+  target_link_libraries(serve_soak PRIVATE planet_warnings nlohmann_json::nlohmann_json Threads::Threads)
+  target_compile_definitions(serve_soak PRIVATE PLANET_TILE_PATH="$<TARGET_FILE:planet-tile>"
+    PLANET_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  add_dependencies(serve_soak planet-tile)
+  find_program(PLANET_WRK wrk)
+  set(PLANET_SOAK_SECONDS 12 CACHE STRING "Seconds of the serve.soak test")
+  if(PLANET_WRK)
+    add_test(NAME serve.soak COMMAND serve_soak --seconds ${PLANET_SOAK_SECONDS} --wrk ${PLANET_WRK})
+  else()
+    message(STATUS "wrk not found: serve.soak runs the scripted clients only")
+    add_test(NAME serve.soak COMMAND serve_soak --seconds ${PLANET_SOAK_SECONDS})
+  endif()
+  set_tests_properties(serve.soak PROPERTIES TIMEOUT 300)
+endif()
