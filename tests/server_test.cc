@@ -48,7 +48,12 @@ TEST(HttpUtil, TargetsSplitDecodeAndRefuseTraversal) {
   long_target[0] = '/';
   EXPECT_EQ(StatusOf([&] { ParseTarget(long_target); }), 414);
   std::string many = "/a?";
-  for (std::size_t i = 0; i <= kMaxQueryParameters; ++i) many += "p" + std::to_string(i) + "=1&";
+  for (std::size_t i = 0; i <= kMaxQueryParameters; ++i) {
+    // Appended piece by piece: "p" + std::to_string(i) trips GCC 12's -Wrestrict.
+    many += 'p';
+    many += std::to_string(i);
+    many += "=1&";
+  }
   EXPECT_EQ(StatusOf([&] { ParseTarget(many); }), 400);
 }
 
@@ -281,6 +286,27 @@ TEST_F(ServiceTest, MethodsTraversalAndLengths) {
   std::string long_target(5000, 'a');
   long_target[0] = '/';
   EXPECT_EQ(Get(long_target).status, 414);
+}
+
+// Regression (fuzz_tile_service): an error message echoing request text that
+// is not UTF-8 made the JSON writer throw out of Handle, and `GET /%ff`
+// killed the server (std::terminate). Invalid bytes become U+FFFD.
+TEST_F(ServiceTest, RequestTextThatIsNotUtf8GetsItsErrorNotACrash) {
+  const Response endpoint = Get("/%ff");
+  EXPECT_EQ(endpoint.status, 404);
+  EXPECT_EQ(ErrorOf(endpoint), "no such endpoint '/\xef\xbf\xbd' (see /)");
+  Request r;
+  r.method = "OPTION\x91\x91S";
+  r.target = "/tiles/0/0/0/0";
+  const Response method = service_->Handle(r);
+  EXPECT_EQ(method.status, 405);
+  EXPECT_TRUE(json::accept(method.text)) << method.text;
+  r.method = "GET";
+  r.target = "/metadata";
+  r.host = "\xfe\xff:80";
+  const Response meta = service_->Handle(r);
+  EXPECT_EQ(meta.status, 200);
+  EXPECT_TRUE(json::accept(meta.text));
 }
 
 TEST_F(ServiceTest, MetadataIsTheManifestWithATileTemplate) {

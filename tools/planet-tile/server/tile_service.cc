@@ -28,7 +28,9 @@ std::int64_t NowSeconds() {
 Response JsonResponse(int status, const json& body) {
   Response r;
   r.status = status;
-  r.text = body.dump() + "\n";
+  // Messages echo request text, which need not be UTF-8 ("/%ff"): replace
+  // invalid bytes (U+FFFD) rather than throw, which killed the server.
+  r.text = body.dump(-1, ' ', false, json::error_handler_t::replace) + "\n";
   r.headers.emplace_back("Content-Type", kJson);
   return r;
 }
