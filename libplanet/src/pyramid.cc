@@ -455,7 +455,20 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
     }
   }
   if (staging_exists && o.resume && !fs::exists(staging / kBuildOptionsName)) {
-    // Killed before it wrote build.json, i.e. before any tile: start afresh.
+    // build.json is the first thing a build writes: a staging directory
+    // without it was killed before anything else (only temporaries there):
+    // start afresh. Anything else was not made by a build: refuse.
+    bool only_temporaries = true;
+    for (const auto& e : fs::recursive_directory_iterator(staging)) {
+      if (e.is_regular_file() && e.path().filename().string().find(".tmp-") == std::string::npos) {
+        only_temporaries = false;
+      }
+    }
+    if (!only_temporaries) {
+      throw std::invalid_argument("--resume: '" + staging.string() +
+                                  "' holds no build.json, so it cannot be matched to this "
+                                  "build (use --force to start over)");
+    }
     fs::remove_all(staging);
   } else if (staging_exists) {
     if (o.resume) {
@@ -480,13 +493,15 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
     }
   }
   const bool created_staging = !fs::exists(staging);
-  auto writer = TileWriter::Create(o.store, format, staging.string(), o.resume);
   {
+    // build.json first: it marks the staging directory as this build's.
+    fs::create_directories(staging);
     const std::string& text = m.build_options;
     WriteFileAtomically((staging / kBuildOptionsName).string(),
                         std::span<const std::uint8_t>(
                             reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
   }
+  auto writer = TileWriter::Create(o.store, format, staging.string(), o.resume);
 
   const int threads =
       o.threads > 0 ? o.threads : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
