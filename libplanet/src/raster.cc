@@ -169,20 +169,34 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   Impl& impl = *source->impl_;
   impl.warn = options.warn;
   impl.budget = options.cache_bytes;
-  impl.input = OIIO::ImageInput::open(path);
+  // A file that starts like a TIFF is read by the TIFF reader only: when it
+  // is damaged, OpenImageIO would otherwise try every other format's reader
+  // on it (LibRaw's among them), slowly and for nothing.
+  bool tiff_magic = false;
+  if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+    char magic[4] = {};
+    const std::size_t n = std::fread(magic, 1, 4, f);
+    std::fclose(f);
+    tiff_magic = n == 4 && (std::memcmp(magic, "II*\0", 4) == 0 || std::memcmp(magic, "MM\0*", 4) == 0 ||
+                            std::memcmp(magic, "II+\0", 4) == 0 || std::memcmp(magic, "MM\0+", 4) == 0);
+  }
+  if (tiff_magic) {
+    impl.input = OIIO::ImageInput::create("tiff");
+    OIIO::ImageSpec opened;
+    if (impl.input && !impl.input->open(path, opened)) {
+      (void)impl.input->geterror();  // clear it
+      impl.input.reset();
+    }
+    if (!impl.input) {
+      (void)OIIO::geterror();
+      throw InputError(Quote(path) + ": corrupt or truncated TIFF file: its directory cannot be read");
+    }
+  } else {
+    impl.input = OIIO::ImageInput::open(path);
+  }
   if (!impl.input) {
     std::string why = OIIO::geterror();
     if (why.empty()) why = "unknown format";
-    // A file that starts like a TIFF but does not open is damaged.
-    char magic[4] = {};
-    if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
-      const std::size_t n = std::fread(magic, 1, 4, f);
-      std::fclose(f);
-      if (n == 4 && (std::memcmp(magic, "II*\0", 4) == 0 || std::memcmp(magic, "MM\0*", 4) == 0 ||
-                     std::memcmp(magic, "II+\0", 4) == 0 || std::memcmp(magic, "MM\0+", 4) == 0)) {
-        throw InputError(Quote(path) + ": corrupt or truncated TIFF file: its directory cannot be read");
-      }
-    }
     throw InputError(Quote(path) + ": not an image that can be read (" + why + ")");
   }
   const OIIO::ImageSpec& s = impl.input->spec();
