@@ -12,6 +12,8 @@ packages=(
   libboost-dev                # Boost.Beast/Asio: planet-tile serve
   libgtest-dev libgmock-dev   # tests
   libbenchmark-dev libs2-dev  # benchmarks (S2 only as a comparison)
+  clang libclang-rt-14-dev llvm  # sanitizer and libFuzzer build, readable reports (docs/reliability.md)
+  wrk                         # the server soak test
 )
 missing=()
 for p in "${packages[@]}"; do
