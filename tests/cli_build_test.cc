@@ -213,7 +213,7 @@ struct KillPoint {
 };
 
 TEST_F(CliBuild, KilledDirectoryBuildsResumeToTheSameBytesFromEveryKillPoint) {
-  const std::vector<std::string> opts = {"-j", "1", "--max-level", "3"};
+  const std::vector<std::string> opts = {"-j", "1", "--max-level", "3", "--filter", "nearest"};
   ASSERT_EQ(RunPlanetTile(Build("ref", opts)).status, 0);
   const auto ref = Contents(Path("ref"));
   TileFormat f;
@@ -256,7 +256,8 @@ TEST_F(CliBuild, KilledDirectoryBuildsResumeToTheSameBytesFromEveryKillPoint) {
 }
 
 TEST_F(CliBuild, KilledArchiveBuildsResumeToTheSameBytesFromEveryKillPoint) {
-  const std::vector<std::string> opts = {"-j", "2", "--max-level", "3", "--format", "archive"};
+  const std::vector<std::string> opts = {"-j", "2", "--max-level", "3", "--format", "archive",
+                                         "--filter", "nearest"};
   ASSERT_EQ(RunPlanetTile(Build("ref.sqlite", opts)).status, 0);
   const auto ref = Contents(Path("ref.sqlite"));
   const KillPoint points[] = {

@@ -35,7 +35,7 @@ std::vector<std::uint16_t> GeographicKeys() { return GeoKeys(2, 2048, 4326); }  
 
 std::vector<std::uint8_t> Floats(const std::vector<float>& v) {
   std::vector<std::uint8_t> b(v.size() * 4);
-  std::memcpy(b.data(), v.data(), b.size());
+  if (!v.empty()) std::memcpy(b.data(), v.data(), b.size());
   return b;
 }
 

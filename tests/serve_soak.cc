@@ -112,6 +112,7 @@ std::vector<Probe> Probes(const std::string& etag) {
   for (int k = 0; k < 20; ++k) many += "&x" + std::to_string(k) + "=1";
   add("17+ parameters", Get(many), 400);
   add("unknown endpoint", Get("/admin"), 404);
+  add("not UTF-8", Get("/%ff%fe"), 404);
   add("method", "DELETE /tiles/0/0/0/0 HTTP/1.1\r\nHost: x\r\n\r\n", 405);
   // Malicious: traversal, smuggling, oversized and garbage requests.
   add("traversal", Get("/tiles/../manifest.json"), 400);
@@ -123,7 +124,8 @@ std::vector<Probe> Probes(const std::string& etag) {
   add("huge head", Get("/health", "X-Big: " + std::string(9000, 'a') + "\r\n"), 431, true);
   add("huge body", "POST /health HTTP/1.1\r\nHost: x\r\nContent-Length: 1000000\r\n\r\n", 413, true);
   add("not HTTP", "THIS IS NOT HTTP\r\n\r\n", 400, true);
-  add("binary garbage", std::string("\x01\x02\x03 \xff\xfe /x HTTP/1.1\r\n\r\n", 26), 400, true);
+  static const char kGarbage[] = "\x01\x02\x03 \xff\xfe /x HTTP/1.1\r\n\r\n";
+  add("binary garbage", std::string(kGarbage, sizeof kGarbage - 1), 400, true);
   add("two content lengths",
       "POST /health HTTP/1.1\r\nHost: x\r\nContent-Length: 1\r\nContent-Length: 2\r\n\r\n", 400,
       true);
