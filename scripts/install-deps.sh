@@ -14,6 +14,7 @@ packages=(
   libbenchmark-dev libs2-dev  # benchmarks (S2 only as a comparison)
   clang libclang-rt-14-dev llvm  # sanitizer and libFuzzer build, readable reports (docs/reliability.md)
   wrk                         # the server soak test
+  slurm-wlm munge             # tests: partitioned builds on a one-node Slurm cluster
 )
 missing=()
 for p in "${packages[@]}"; do

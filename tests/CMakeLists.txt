@@ -51,6 +51,7 @@ set_tests_properties(package.run PROPERTIES FIXTURES_REQUIRED planet_consumer_bu
 planet_test(body_test body_test.cc)
 target_link_libraries(body_test PRIVATE PkgConfig::GeographicLib)
 planet_test(tile_test tile_test.cc)
+planet_test(fast_sigmoid_test fast_sigmoid_test.cc)
 planet_test(tile_cover_test tile_cover_test.cc)
 planet_cli_test(cli_query_test cli_query_test.cc)
 planet_test(store_test store_test.cc)
@@ -58,9 +59,15 @@ target_link_libraries(store_test PRIVATE OpenImageIO::OpenImageIO SQLite::SQLite
 target_compile_definitions(store_test PRIVATE FMT_EXCEPTIONS=1)
 planet_test(pyramid_test pyramid_test.cc)
 target_link_libraries(pyramid_test PRIVATE planet_geotiff)
+planet_test(partition_test partition_test.cc)
+target_link_libraries(partition_test PRIVATE planet_geotiff)
 if(PLANET_BUILD_TOOLS)
   planet_cli_test(cli_build_test cli_build_test.cc)
   target_link_libraries(cli_build_test PRIVATE SQLite::SQLite3)
+  # Partitions from the command line, and on a one-node Slurm cluster it
+  # starts (samples/cluster/ job scripts).
+  planet_cli_test(cli_cluster_test cli_cluster_test.cc)
+  target_compile_definitions(cli_cluster_test PRIVATE PLANET_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 endif()
 planet_test(tile_cache_test tile_cache_test.cc)
 if(PLANET_BUILD_TOOLS)

@@ -64,11 +64,11 @@ class ServerProcess {
   pid_t pid() const { return pid_; }
   const std::string& output() const { return output_; }
 
-  // SIGTERM, then the exit status (or 128 + signal); the rest of the output
-  // lands in output().
-  int Stop() {
+  // `signal` (SIGTERM or SIGINT), then the exit status (or 128 + signal);
+  // the rest of the output lands in output().
+  int Stop(int signal = SIGTERM) {
     if (pid_ <= 0) return status_;
-    kill(pid_, SIGTERM);
+    kill(pid_, signal);
     while (ReadSome(5000)) {
     }
     int st = 0;
