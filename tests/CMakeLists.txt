@@ -33,7 +33,11 @@ add_test(NAME package.install
   COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${PLANET_CONSUMER_DIR}/prefix)
 add_test(NAME package.find_package
   COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/consumer -B ${PLANET_CONSUMER_DIR}/build
-          -DCMAKE_PREFIX_PATH=${PLANET_CONSUMER_DIR}/prefix -DCMAKE_BUILD_TYPE=Release)
+          -DCMAKE_PREFIX_PATH=${PLANET_CONSUMER_DIR}/prefix -DCMAKE_BUILD_TYPE=Release
+          # An instrumented (sanitizer) libplanet links only into code built alike.
+          -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
+          "-DCMAKE_CXX_FLAGS=${PLANET_SANITIZER_FLAGS_STRING}"
+          "-DCMAKE_EXE_LINKER_FLAGS=${PLANET_SANITIZER_FLAGS_STRING}")
 add_test(NAME package.build
   COMMAND ${CMAKE_COMMAND} --build ${PLANET_CONSUMER_DIR}/build)
 add_test(NAME package.run COMMAND ${PLANET_CONSUMER_DIR}/build/consumer)
@@ -51,7 +55,7 @@ planet_test(fast_sigmoid_test fast_sigmoid_test.cc)
 planet_test(tile_cover_test tile_cover_test.cc)
 planet_cli_test(cli_query_test cli_query_test.cc)
 planet_test(store_test store_test.cc)
-target_link_libraries(store_test PRIVATE OpenImageIO::OpenImageIO)
+target_link_libraries(store_test PRIVATE OpenImageIO::OpenImageIO SQLite::SQLite3)
 target_compile_definitions(store_test PRIVATE FMT_EXCEPTIONS=1)
 planet_test(pyramid_test pyramid_test.cc)
 target_link_libraries(pyramid_test PRIVATE planet_geotiff)
@@ -70,4 +74,35 @@ if(PLANET_BUILD_TOOLS)
   planet_test(server_test server_test.cc)
   planet_cli_test(cli_serve_test cli_serve_test.cc)
   target_link_libraries(server_test PRIVATE planet_server planet_geotiff nlohmann_json::nlohmann_json)
+endif()
+if(PLANET_BUILD_TOOLS)
+  # The corpus of broken inputs (tests/data/bad/) and what build says of each.
+  planet_cli_test(cli_bad_input_test cli_bad_input_test.cc)
+  target_compile_definitions(cli_bad_input_test PRIVATE
+    PLANET_BAD_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/bad")
+endif()
+# make_bad_inputs writes that corpus; the committed files must be what it writes.
+add_executable(make_bad_inputs make_bad_inputs.cc)
+target_link_libraries(make_bad_inputs PRIVATE planet_warnings)
+add_test(NAME bad_inputs.up_to_date
+  COMMAND ${CMAKE_COMMAND} -DGENERATOR=$<TARGET_FILE:make_bad_inputs>
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/bad_inputs -DCOMMITTED=${CMAKE_CURRENT_SOURCE_DIR}/data/bad
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_bad_inputs.cmake)
+if(PLANET_BUILD_TOOLS)
+  # The server soak (docs/reliability.md): valid, invalid and malicious
+  # requests from concurrent clients, plus wrk when installed.
+  add_executable(serve_soak serve_soak.cc)
+  target_link_libraries(serve_soak PRIVATE planet_warnings nlohmann_json::nlohmann_json Threads::Threads)
+  target_compile_definitions(serve_soak PRIVATE PLANET_TILE_PATH="$<TARGET_FILE:planet-tile>"
+    PLANET_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  add_dependencies(serve_soak planet-tile)
+  find_program(PLANET_WRK wrk)
+  set(PLANET_SOAK_SECONDS 12 CACHE STRING "Seconds of the serve.soak test")
+  if(PLANET_WRK)
+    add_test(NAME serve.soak COMMAND serve_soak --seconds ${PLANET_SOAK_SECONDS} --wrk ${PLANET_WRK})
+  else()
+    message(STATUS "wrk not found: serve.soak runs the scripted clients only")
+    add_test(NAME serve.soak COMMAND serve_soak --seconds ${PLANET_SOAK_SECONDS})
+  endif()
+  set_tests_properties(serve.soak PROPERTIES TIMEOUT 300)
 endif()

@@ -706,7 +706,7 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
 
 double FinishPyramid(PyramidManifest& m, TileWriter& writer,
                      const std::vector<std::pair<TileKey, TileValueRange>>& ranges,
-                     const fs::path& staging, const std::string& output) {
+                     const std::string& output) {
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (const auto& [key, r] : ranges) {
     if (r.min == r.min) {
@@ -717,8 +717,8 @@ double FinishPyramid(PyramidManifest& m, TileWriter& writer,
   m.value_min = lo <= hi ? lo : std::numeric_limits<double>::quiet_NaN();
   m.value_max = lo <= hi ? hi : std::numeric_limits<double>::quiet_NaN();
   const auto t0 = Clock::now();
-  fs::remove(staging / kBuildOptionsName);
   writer.Finish(m, ranges, output);
+  if (fs::is_directory(output)) fs::remove(fs::path(output) / kBuildOptionsName);
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
@@ -762,13 +762,31 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
         throw std::invalid_argument("--resume: '" + o.output +
                                     "' was built from another input or with other options");
       }
+      // A build killed between its final rename and removing build.json.
+      if (fs::is_directory(final_path)) fs::remove(final_path / detail::kBuildOptionsName);
       result.manifest = existing->manifest();
       result.already_complete = true;
       result.timings.wall = std::chrono::duration<double>(Clock::now() - start).count();
       return result;
     }
   }
-  if (staging_exists) {
+  if (staging_exists && o.resume && !fs::exists(staging / detail::kBuildOptionsName)) {
+    // build.json is the first thing a build writes: a staging directory
+    // without it was killed before anything else (only temporaries there):
+    // start afresh. Anything else was not made by a build: refuse.
+    bool only_temporaries = true;
+    for (const auto& e : fs::recursive_directory_iterator(staging)) {
+      if (e.is_regular_file() && e.path().filename().string().find(".tmp-") == std::string::npos) {
+        only_temporaries = false;
+      }
+    }
+    if (!only_temporaries) {
+      throw std::invalid_argument("--resume: '" + staging.string() +
+                                  "' holds no build.json, so it cannot be matched to this "
+                                  "build (use --force to start over)");
+    }
+    fs::remove_all(staging);
+  } else if (staging_exists) {
     if (o.resume) {
       const std::string saved = detail::ReadTextFile(staging / detail::kBuildOptionsName);
       bool same = false;
@@ -792,13 +810,15 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   }
   if (o.force) fs::remove_all(PartitionsPath(o.output));
   const bool created_staging = !fs::exists(staging);
-  auto writer = TileWriter::Create(o.store, setup.format, staging.string(), o.resume);
   {
+    // build.json first: it marks the staging directory as this build's.
+    fs::create_directories(staging);
     const std::string& text = m.build_options;
     WriteFileAtomically((staging / detail::kBuildOptionsName).string(),
                         std::span<const std::uint8_t>(
                             reinterpret_cast<const std::uint8_t*>(text.data()), text.size()));
   }
+  auto writer = TileWriter::Create(o.store, setup.format, staging.string(), o.resume);
 
   detail::LevelContext context;
   context.source = &source;
@@ -824,7 +844,24 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
     if (created_staging) fs::remove_all(staging);
     throw;
   }
-  const double finish = detail::FinishPyramid(m, *writer, loop.ranges(), staging, o.output);
+  if (m.kind == "elevation" &&
+      std::none_of(loop.ranges().begin(), loop.ranges().end(),
+                   [](const auto& kr) { return kr.second.min == kr.second.min; })) {
+    // Elevation without a single valid value: a pyramid of nothing (a
+    // wrong nodata value, or a file of NaNs) helps no one.
+    writer.reset();
+    fs::remove_all(staging);
+    const RasterSpec& spec = source.spec();
+    std::string nodata;
+    if (spec.nodata) {
+      char text[64];
+      std::snprintf(text, sizeof text, "the nodata value %.17g, ", *spec.nodata);
+      nodata = text;
+    }
+    throw InputError("'" + spec.path + "': every pixel is no data (" + nodata +
+                     "NaN or infinite): the pyramid would hold nothing");
+  }
+  const double finish = detail::FinishPyramid(m, *writer, loop.ranges(), o.output);
   // A resume may have finished what partitions began: their state is spent.
   fs::remove_all(PartitionsPath(o.output));
 

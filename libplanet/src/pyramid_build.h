@@ -135,11 +135,13 @@ class LevelLoop {
 };
 
 /// Sets the manifest's value range from `ranges` and finishes the staged
-/// build into `output` (TileWriter::Finish), removing the staged build
-/// options first. Returns the seconds it took.
+/// build into `output` (TileWriter::Finish); a directory pyramid then loses
+/// the staged build options (build.json stays in the staging directory
+/// until the final rename, so that a build killed while finishing
+/// resumes). Returns the seconds it took.
 double FinishPyramid(PyramidManifest& manifest, TileWriter& writer,
                      const std::vector<std::pair<TileKey, TileValueRange>>& ranges,
-                     const std::filesystem::path& staging, const std::string& output);
+                     const std::string& output);
 
 /// Builds partition `options.partition` of the build `setup` describes
 /// (pyramid_partition.cc); BuildPyramid's partitioned path. `start` is when

@@ -760,7 +760,7 @@ BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
     loop.Run(levels, &keys[unit_level], std::move(interiors));
   }
   ranges.insert(ranges.end(), loop.ranges().begin(), loop.ranges().end());
-  const double finish = detail::FinishPyramid(m, *writer, ranges, staging, o.output);
+  const double finish = detail::FinishPyramid(m, *writer, ranges, o.output);
   writer.reset();
   fs::remove_all(PartitionsPath(o.output));
 
