@@ -11,6 +11,11 @@ packages=(
   libcli11-dev nlohmann-json3-dev   # planet-tile CLI and JSON output
   libgtest-dev libgmock-dev   # tests
   libbenchmark-dev libs2-dev  # benchmarks (S2 only as a comparison)
+  # planet-view, the renderer sample: OpenGL 4.5 through EGL (Mesa's llvmpipe
+  # without a GPU; libgl1-mesa-dri holds it and must be named), GLM, the
+  # HTTP tile client, and GLFW with Xvfb for the windowed mode and its test.
+  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libglm-dev
+  libcpp-httplib-dev libglfw3-dev xvfb xauth
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -58,3 +58,9 @@ if(PLANET_BUILD_TOOLS)
   planet_cli_test(cli_build_test cli_build_test.cc)
   target_link_libraries(cli_build_test PRIVATE SQLite::SQLite3)
 endif()
+if(TARGET planet-view)
+  # The renderer sample (samples/planet-view): its GLSL against the library,
+  # its level of detail, tile sources and headless renders.
+  planet_test(view_glsl_mapping_test view_glsl_mapping_test.cc)
+  target_link_libraries(view_glsl_mapping_test PRIVATE planet_view_core)
+endif()

@@ -1,0 +1,308 @@
+#include "renderer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "shader_sources.h"
+
+namespace planet::view {
+namespace {
+
+GLint Uniform(GLuint program, const char* name) { return glGetUniformLocation(program, name); }
+
+void SetVec3(GLuint program, const char* name, const glm::dvec3& v) {
+  glUniform3f(Uniform(program, name), static_cast<float>(v.x), static_cast<float>(v.y),
+              static_cast<float>(v.z));
+}
+
+glm::dvec3 ToGlm(const Vec3& v) { return {v.x, v.y, v.z}; }
+
+// Where grid position g in [0, 1]^2 of drawn tile `tile` lies in the stored
+// pixels of `data` (the tile itself or an ancestor) of `layout`:
+// (gx x + y, gy z + w), pixel-is-area (coords.h step 8).
+glm::vec4 PixelMap(const TileKey& tile, const TileKey& data, const TileLayout& layout) {
+  const double n = std::ldexp(1.0, tile.level() - data.level());  // drawn tiles per data tile side
+  const double ox = tile.x() - data.x() * n, oy = tile.y() - data.y() * n;
+  const double scale = layout.tile_size / n;
+  return {static_cast<float>(scale), static_cast<float>(ox * scale + layout.border),
+          static_cast<float>(scale), static_cast<float>(oy * scale + layout.border)};
+}
+
+}  // namespace
+
+GLuint CompileProgram(const std::vector<ShaderStage>& stages, const std::string& what) {
+  const GLuint program = glCreateProgram();
+  std::vector<GLuint> shaders;
+  for (const ShaderStage& stage : stages) {
+    const GLuint shader = glCreateShader(stage.type);
+    glShaderSource(shader, static_cast<GLsizei>(stage.sources.size()), stage.sources.data(),
+                   nullptr);
+    glCompileShader(shader);
+    GLint ok = 0;
+    glGetShaderiv(shader, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+      GLint length = 0;
+      glGetShaderiv(shader, GL_INFO_LOG_LENGTH, &length);
+      std::string log(static_cast<std::size_t>(std::max(length, 1)), '\0');
+      glGetShaderInfoLog(shader, length, nullptr, log.data());
+      glDeleteShader(shader);
+      for (GLuint s : shaders) glDeleteShader(s);
+      glDeleteProgram(program);
+      throw std::runtime_error(what + ": shader does not compile:\n" + log);
+    }
+    glAttachShader(program, shader);
+    shaders.push_back(shader);
+  }
+  glLinkProgram(program);
+  for (GLuint s : shaders) glDeleteShader(s);
+  GLint ok = 0;
+  glGetProgramiv(program, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    GLint length = 0;
+    glGetProgramiv(program, GL_INFO_LOG_LENGTH, &length);
+    std::string log(static_cast<std::size_t>(std::max(length, 1)), '\0');
+    glGetProgramInfoLog(program, length, nullptr, log.data());
+    glDeleteProgram(program);
+    throw std::runtime_error(what + ": program does not link:\n" + log);
+  }
+  return program;
+}
+
+std::string ShaderPrelude(const Mapping& mapping) {
+  return "#version 450 core\n#define PLANET_MAPPING " +
+         std::to_string(static_cast<int>(mapping.method())) + "\n";
+}
+
+void SetMappingUniform(GLuint program, const Mapping& mapping) {
+  glUniform2f(Uniform(program, "u_mapping"), static_cast<float>(mapping.constants().c),
+              static_cast<float>(mapping.constants().k1));
+}
+
+Renderer::Renderer(const Body& body, const Mapping& mapping,
+                   const std::optional<PoolSpec>& elevation, const std::optional<PoolSpec>& imagery,
+                   const RenderOptions& options)
+    : body_(body), mapping_(mapping), options_(options) {
+  const std::string prelude = ShaderPrelude(mapping);
+  program_ = CompileProgram({{GL_VERTEX_SHADER, {prelude.c_str(), shaders::kMapping, shaders::kTerrainVertex}},
+                             {GL_FRAGMENT_SHADER, {prelude.c_str(), shaders::kTerrainFragment}}},
+                            "terrain shaders");
+  has_elevation_ = elevation.has_value();
+  has_imagery_ = imagery.has_value();
+  elevation_ = MakePool(elevation, false);
+  imagery_ = MakePool(imagery, true);
+  BuildMesh();
+
+  // sRGB colour (blending and filtering in linear light) and float depth.
+  glCreateRenderbuffers(1, &colour_);
+  glNamedRenderbufferStorage(colour_, GL_SRGB8_ALPHA8, options.width, options.height);
+  glCreateRenderbuffers(1, &depth_);
+  glNamedRenderbufferStorage(depth_, GL_DEPTH_COMPONENT32F, options.width, options.height);
+  glCreateFramebuffers(1, &framebuffer_);
+  glNamedFramebufferRenderbuffer(framebuffer_, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, colour_);
+  glNamedFramebufferRenderbuffer(framebuffer_, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth_);
+  if (glCheckNamedFramebufferStatus(framebuffer_, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+    throw std::runtime_error("the offscreen framebuffer (" + std::to_string(options.width) + " x " +
+                             std::to_string(options.height) + ") is not complete");
+  }
+  // Reversed depth: 1 at the near plane, 0 at infinity, in a float buffer.
+  glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+
+  glUseProgram(program_);
+  SetMappingUniform(program_, mapping_);
+  glUniform1i(Uniform(program_, "u_elevation"), 0);
+  glUniform1i(Uniform(program_, "u_imagery"), 1);
+  glUniform2f(Uniform(program_, "u_radii"), static_cast<float>(body.equatorial_radius()),
+              static_cast<float>(body.polar_radius()));
+  glUniform1f(Uniform(program_, "u_exaggeration"), static_cast<float>(options.exaggeration));
+  glUniform1i(Uniform(program_, "u_elevation_size"), elevation_.size);
+  glUniform1i(Uniform(program_, "u_imagery_size"), imagery_.size);
+  glUniform1i(Uniform(program_, "u_lighting"), options.lighting ? 1 : 0);
+  glUniform1f(Uniform(program_, "u_ambient"), static_cast<float>(options.ambient));
+}
+
+Renderer::~Renderer() {
+  glDeleteFramebuffers(1, &framebuffer_);
+  glDeleteRenderbuffers(1, &colour_);
+  glDeleteRenderbuffers(1, &depth_);
+  glDeleteTextures(1, &elevation_.texture);
+  glDeleteTextures(1, &imagery_.texture);
+  glDeleteBuffers(1, &vertex_buffer_);
+  glDeleteBuffers(1, &index_buffer_);
+  glDeleteVertexArrays(1, &vertex_array_);
+  glDeleteProgram(program_);
+}
+
+Renderer::Pool Renderer::MakePool(const std::optional<PoolSpec>& spec, bool imagery) {
+  Pool pool;
+  // Without a pyramid the pool is one texel, so that the sampler is complete.
+  int layers = 1;
+  GLenum format = imagery ? GL_RGBA8 : GL_R32F;
+  if (spec) {
+    pool.layout = spec->format.layout;
+    pool.size = spec->format.stored_size();
+    layers = spec->layers;
+    if (imagery && spec->srgb) format = GL_SRGB8_ALPHA8;
+  }
+  glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &pool.texture);
+  glTextureStorage3D(pool.texture, 1, format, pool.size, pool.size, layers);
+  glTextureParameteri(pool.texture, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTextureParameteri(pool.texture, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTextureParameteri(pool.texture, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTextureParameteri(pool.texture, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  return pool;
+}
+
+void Renderer::BuildMesh() {
+  // (G + 1)^2 surface vertices (gx, gy, 0), then the skirt: each edge's
+  // G + 1 vertices again with z = 1.
+  const int g = options_.grid;
+  std::vector<float> vertices;
+  auto vertex = [&](int i, int j, float skirt) {
+    vertices.push_back(static_cast<float>(i) / g);
+    vertices.push_back(static_cast<float>(j) / g);
+    vertices.push_back(skirt);
+  };
+  for (int j = 0; j <= g; ++j) {
+    for (int i = 0; i <= g; ++i) vertex(i, j, 0);
+  }
+  auto surface = [g](int i, int j) { return static_cast<GLuint>(j * (g + 1) + i); };
+  std::vector<GLuint> indices;
+  for (int j = 0; j < g; ++j) {
+    for (int i = 0; i < g; ++i) {
+      const GLuint a = surface(i, j), b = surface(i + 1, j), c = surface(i, j + 1),
+                   d = surface(i + 1, j + 1);
+      indices.insert(indices.end(), {a, c, b, b, c, d});
+    }
+  }
+  surface_indices_ = static_cast<GLsizei>(indices.size());
+  // The four edges as (start, step) in grid coordinates.
+  const int edges[4][4] = {{0, 0, 1, 0}, {g, 0, 0, 1}, {g, g, -1, 0}, {0, g, 0, -1}};
+  for (const auto& e : edges) {
+    const GLuint first = static_cast<GLuint>(vertices.size() / 3);
+    for (int k = 0; k <= g; ++k) vertex(e[0] + k * e[2], e[1] + k * e[3], 1);
+    for (int k = 0; k < g; ++k) {
+      const GLuint top0 = surface(e[0] + k * e[2], e[1] + k * e[3]);
+      const GLuint top1 = surface(e[0] + (k + 1) * e[2], e[1] + (k + 1) * e[3]);
+      const GLuint low0 = first + static_cast<GLuint>(k), low1 = low0 + 1;
+      indices.insert(indices.end(), {top0, low0, top1, top1, low0, low1});
+    }
+  }
+  skirt_indices_ = static_cast<GLsizei>(indices.size()) - surface_indices_;
+
+  glCreateVertexArrays(1, &vertex_array_);
+  glCreateBuffers(1, &vertex_buffer_);
+  glNamedBufferStorage(vertex_buffer_, static_cast<GLsizeiptr>(vertices.size() * sizeof(float)),
+                       vertices.data(), 0);
+  glCreateBuffers(1, &index_buffer_);
+  glNamedBufferStorage(index_buffer_, static_cast<GLsizeiptr>(indices.size() * sizeof(GLuint)),
+                       indices.data(), 0);
+  glVertexArrayVertexBuffer(vertex_array_, 0, vertex_buffer_, 0, 3 * sizeof(float));
+  glVertexArrayElementBuffer(vertex_array_, index_buffer_);
+  glEnableVertexArrayAttrib(vertex_array_, 0);
+  glVertexArrayAttribFormat(vertex_array_, 0, 3, GL_FLOAT, GL_FALSE, 0);
+  glVertexArrayAttribBinding(vertex_array_, 0, 0);
+}
+
+std::size_t Renderer::TrianglesPerTile(bool skirts) const {
+  return static_cast<std::size_t>(surface_indices_ + (skirts ? skirt_indices_ : 0)) / 3;
+}
+
+void Renderer::UploadElevation(int layer, std::span<const float> values) {
+  glTextureSubImage3D(elevation_.texture, 0, 0, 0, layer, elevation_.size, elevation_.size, 1,
+                      GL_RED, GL_FLOAT, values.data());
+}
+
+void Renderer::UploadImagery(int layer, std::span<const std::uint8_t> rgba) {
+  glTextureSubImage3D(imagery_.texture, 0, 0, 0, layer, imagery_.size, imagery_.size, 1, GL_RGBA,
+                      GL_UNSIGNED_BYTE, rgba.data());
+}
+
+void Renderer::Draw(const Camera& camera, const std::vector<TileDraw>& draws) {
+  glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
+  glViewport(0, 0, options_.width, options_.height);
+  glEnable(GL_FRAMEBUFFER_SRGB);
+  glEnable(GL_DEPTH_TEST);
+  glDepthFunc(GL_GREATER);
+  glDisable(GL_CULL_FACE);  // skirts are seen from either side
+  glClearColor(static_cast<float>(options_.background.r), static_cast<float>(options_.background.g),
+               static_cast<float>(options_.background.b), 1.0f);
+  glClearDepth(0.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+
+  glUseProgram(program_);
+  const glm::dvec3 eye = camera.eye();
+  const glm::vec3 high(eye);
+  SetVec3(program_, "u_eye_high", glm::dvec3(high));
+  SetVec3(program_, "u_eye_low", eye - glm::dvec3(high));
+  const glm::mat4 view_projection(camera.ViewProjection());
+  glUniformMatrix4fv(Uniform(program_, "u_view_projection"), 1, GL_FALSE, &view_projection[0][0]);
+  SetVec3(program_, "u_sun", options_.sun ? *options_.sun
+                                          : glm::normalize(-camera.forward() + 0.6 * camera.up() -
+                                                           0.4 * camera.right()));
+  glBindTextureUnit(0, elevation_.texture);
+  glBindTextureUnit(1, imagery_.texture);
+  glBindVertexArray(vertex_array_);
+
+  const GLint face_normal = Uniform(program_, "u_face_normal");
+  const GLint face_u = Uniform(program_, "u_face_u");
+  const GLint face_v = Uniform(program_, "u_face_v");
+  const GLint tile_uv = Uniform(program_, "u_tile_uv");
+  const GLint skirt = Uniform(program_, "u_skirt");
+  const GLint elevation_layer = Uniform(program_, "u_elevation_layer");
+  const GLint elevation_pixels = Uniform(program_, "u_elevation_pixels");
+  const GLint imagery_layer = Uniform(program_, "u_imagery_layer");
+  const GLint imagery_pixels = Uniform(program_, "u_imagery_pixels");
+  for (const TileDraw& draw : draws) {
+    const TileUVBounds b = GetTileUVBounds(draw.key);
+    const FaceFrame frame = GetFaceFrame(b.face);
+    const glm::vec3 n(ToGlm(frame.normal)), u(ToGlm(frame.u_axis)), v(ToGlm(frame.v_axis));
+    glUniform3fv(face_normal, 1, &n[0]);
+    glUniform3fv(face_u, 1, &u[0]);
+    glUniform3fv(face_v, 1, &v[0]);
+    glUniform4f(tile_uv, static_cast<float>(b.u_min), static_cast<float>(b.u_max),
+                static_cast<float>(b.v_min), static_cast<float>(b.v_max));
+    glUniform1f(skirt, static_cast<float>(draw.skirt));
+    const bool elevation = draw.elevation.present && has_elevation_;
+    glUniform1i(elevation_layer, elevation ? draw.elevation.layer : -1);
+    if (elevation) {
+      const glm::vec4 m = PixelMap(draw.key, draw.elevation.key, elevation_.layout);
+      glUniform4fv(elevation_pixels, 1, &m[0]);
+    }
+    const bool imagery = draw.imagery.present && has_imagery_;
+    glUniform1i(imagery_layer, imagery ? draw.imagery.layer : -1);
+    if (imagery) {
+      const glm::vec4 m = PixelMap(draw.key, draw.imagery.key, imagery_.layout);
+      glUniform4fv(imagery_pixels, 1, &m[0]);
+    }
+    const GLsizei count = surface_indices_ + (draw.skirt > 0 ? skirt_indices_ : 0);
+    glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr);
+  }
+  glBindVertexArray(0);
+}
+
+void Renderer::Finish() { glFinish(); }
+
+std::vector<std::uint8_t> Renderer::ReadPixels() {
+  std::vector<std::uint8_t> rows(static_cast<std::size_t>(options_.width) * options_.height * 4);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, framebuffer_);
+  glDisable(GL_FRAMEBUFFER_SRGB);  // the stored sRGB codes, unconverted
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  glReadPixels(0, 0, options_.width, options_.height, GL_RGBA, GL_UNSIGNED_BYTE, rows.data());
+  // OpenGL's rows run bottom to top.
+  std::vector<std::uint8_t> image(rows.size());
+  const std::size_t stride = static_cast<std::size_t>(options_.width) * 4;
+  for (int y = 0; y < options_.height; ++y) {
+    std::copy_n(rows.data() + (options_.height - 1 - y) * stride, stride, image.data() + y * stride);
+  }
+  return image;
+}
+
+void Renderer::BlitTo(GLuint framebuffer, int width, int height) {
+  glDisable(GL_FRAMEBUFFER_SRGB);  // copy the codes as they are
+  glBlitNamedFramebuffer(framebuffer_, framebuffer, 0, 0, options_.width, options_.height, 0, 0,
+                         width, height, GL_COLOR_BUFFER_BIT, GL_LINEAR);
+}
+
+}  // namespace planet::view
