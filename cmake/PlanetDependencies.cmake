@@ -19,3 +19,10 @@ if(PLANET_BUILD_BENCH)
   find_path(S2_INCLUDE_DIR s2/s2cell_id.h)
   find_library(S2_LIBRARY s2)
 endif()
+if(PLANET_BUILD_VIEWER)
+  # samples/planet-view: GLM, the HTTP tile client (cpp-httplib is a compiled
+  # library: its .pc file's defines must be used), GLFW for the window (optional).
+  find_package(glm CONFIG REQUIRED)
+  pkg_check_modules(cpp_httplib REQUIRED IMPORTED_TARGET cpp-httplib)
+  find_package(glfw3 3.3 CONFIG QUIET)
+endif()

@@ -63,4 +63,9 @@ if(TARGET planet-view)
   # its level of detail, tile sources and headless renders.
   planet_test(view_glsl_mapping_test view_glsl_mapping_test.cc)
   target_link_libraries(view_glsl_mapping_test PRIVATE planet_view_core)
+  planet_cli_test(view_render_test view_render_test.cc)
+  target_link_libraries(view_render_test PRIVATE planet_geotiff OpenImageIO::OpenImageIO glm::glm)
+  target_compile_definitions(view_render_test PRIVATE FMT_EXCEPTIONS=1
+    PLANET_VIEW_PATH="$<TARGET_FILE:planet-view>")
+  add_dependencies(view_render_test planet-view)
 endif()

@@ -1,8 +1,6 @@
 # planet-view: renders pyramids with OpenGL 4.5 (offscreen through EGL, or in
 # a GLFW window). See docs/renderer.md.
-find_package(glm CONFIG REQUIRED)
-pkg_check_modules(cpp_httplib REQUIRED IMPORTED_TARGET cpp-httplib)
-find_package(glfw3 3.3 CONFIG QUIET)
+# Its dependencies are found in cmake/PlanetDependencies.cmake.
 
 # The shaders are compiled into the program: shader_sources.cc holds them.
 set(PLANET_VIEW_SHADERS
@@ -45,7 +43,6 @@ if(TARGET glfw)
   target_sources(planet-view PRIVATE window.cc)
   target_link_libraries(planet-view PRIVATE glfw)
   target_compile_definitions(planet-view PRIVATE PLANET_VIEW_WINDOW=1)
-  set_property(GLOBAL PROPERTY PLANET_VIEW_WINDOW ON)  # the tests run it under Xvfb
   message(STATUS "planet-view: windowed mode with GLFW ${glfw3_VERSION}")
 else()
   message(STATUS "planet-view: no GLFW 3.3 found, headless only")

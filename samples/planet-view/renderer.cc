@@ -169,6 +169,8 @@ void Renderer::BuildMesh() {
   }
   auto surface = [g](int i, int j) { return static_cast<GLuint>(j * (g + 1) + i); };
   std::vector<GLuint> indices;
+  // Seen from outside the planet, grid x runs right and y down (v' up):
+  // these triangles wind counter-clockwise.
   for (int j = 0; j < g; ++j) {
     for (int i = 0; i < g; ++i) {
       const GLuint a = surface(i, j), b = surface(i + 1, j), c = surface(i, j + 1),
@@ -177,7 +179,9 @@ void Renderer::BuildMesh() {
     }
   }
   surface_indices_ = static_cast<GLsizei>(indices.size());
-  // The four edges as (start, step) in grid coordinates.
+  // The four edges as (start, step) in grid coordinates, clockwise around
+  // the tile seen from outside; each skirt quad winds so that it faces away
+  // from the tile.
   const int edges[4][4] = {{0, 0, 1, 0}, {g, 0, 0, 1}, {g, g, -1, 0}, {0, g, 0, -1}};
   for (const auto& e : edges) {
     const GLuint first = static_cast<GLuint>(vertices.size() / 3);
@@ -186,7 +190,7 @@ void Renderer::BuildMesh() {
       const GLuint top0 = surface(e[0] + k * e[2], e[1] + k * e[3]);
       const GLuint top1 = surface(e[0] + (k + 1) * e[2], e[1] + (k + 1) * e[3]);
       const GLuint low0 = first + static_cast<GLuint>(k), low1 = low0 + 1;
-      indices.insert(indices.end(), {top0, low0, top1, top1, low0, low1});
+      indices.insert(indices.end(), {top0, top1, low0, top1, low1, low0});
     }
   }
   skirt_indices_ = static_cast<GLsizei>(indices.size()) - surface_indices_;
@@ -225,7 +229,11 @@ void Renderer::Draw(const Camera& camera, const std::vector<TileDraw>& draws) {
   glEnable(GL_FRAMEBUFFER_SRGB);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_GREATER);
-  glDisable(GL_CULL_FACE);  // skirts are seen from either side
+  // Surfaces face outwards, skirts away from their tile: a crack would show
+  // the background, never the inside of the planet.
+  glEnable(GL_CULL_FACE);
+  glCullFace(GL_BACK);
+  glFrontFace(GL_CCW);
   glClearColor(static_cast<float>(options_.background.r), static_cast<float>(options_.background.g),
                static_cast<float>(options_.background.b), 1.0f);
   glClearDepth(0.0);

@@ -172,8 +172,12 @@ void Terrain::Visit(const TileKey& tile, const Camera& camera, const TerrainLaye
     if (layer->cache && level < layer->max_level) texels = std::max(texels, layer->tile_size);
   }
   if (level < deepest && texels > 0 && out.draws.size() + 4 <= options_.max_tiles) {
-    const double error =
-        face_angle_ / (texels * std::ldexp(1.0, level)) * body_.equatorial_radius();
+    // A texel's ground size, or the sag of the mesh's chords below the
+    // surface where the mesh is coarser than the texels.
+    const double tiles = std::ldexp(1.0, level);
+    const double a = body_.equatorial_radius();
+    const double error = std::max(face_angle_ / (texels * tiles) * a,
+                                  a * (1 - std::cos(0.5 * face_angle_ / (options_.grid * tiles))));
     const double pixels = error / std::max(distance, 1e-3) * camera.PixelsPerRadian();
     if (pixels > options_.pixel_error) {
       for (const TileKey& child : tile.children()) Visit(child, camera, elevation, imagery, out);

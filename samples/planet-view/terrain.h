@@ -13,8 +13,9 @@
 // surface between samples). A tile's geometric error is the ground size of
 // one of its texels (the largest pixel angle of its level times the
 // equatorial radius, pyramid.h's MaxPixelAngle), of the finer of the two
-// pyramids; its screen-space error is that size over the distance from the
-// eye to the bounding sphere, in pixels.
+// pyramids, or the sag of its mesh's chords below the surface if that is
+// larger (meshes coarser than the texels); its screen-space error is that
+// size over the distance from the eye to the bounding sphere, in pixels.
 //
 // A tile is drawn with the data of the deepest resident tile among itself
 // and its ancestors in each pyramid (coarser tiles stand in until finer ones
