@@ -58,6 +58,12 @@ if(PLANET_BUILD_TOOLS)
   planet_cli_test(cli_build_test cli_build_test.cc)
   target_link_libraries(cli_build_test PRIVATE SQLite::SQLite3)
 endif()
+planet_test(tile_cache_test tile_cache_test.cc)
+if(PLANET_BUILD_TOOLS)
+  planet_test(server_test server_test.cc)
+  planet_cli_test(cli_serve_test cli_serve_test.cc)
+  target_link_libraries(server_test PRIVATE planet_server planet_geotiff nlohmann_json::nlohmann_json)
+endif()
 if(TARGET planet-view)
   # The renderer sample (samples/planet-view): its GLSL against the library,
   # its level of detail, tile sources and headless renders.
