@@ -69,9 +69,26 @@ if(TARGET planet-view)
   # its level of detail, tile sources and headless renders.
   planet_test(view_glsl_mapping_test view_glsl_mapping_test.cc)
   target_link_libraries(view_glsl_mapping_test PRIVATE planet_view_core)
+  planet_test(view_terrain_test view_terrain_test.cc)
+  target_link_libraries(view_terrain_test PRIVATE planet_view_core)
   planet_cli_test(view_render_test view_render_test.cc)
   target_link_libraries(view_render_test PRIVATE planet_geotiff OpenImageIO::OpenImageIO glm::glm)
   target_compile_definitions(view_render_test PRIVATE FMT_EXCEPTIONS=1
     PLANET_VIEW_PATH="$<TARGET_FILE:planet-view>")
   add_dependencies(view_render_test planet-view)
+  # The window (GLFW, when built) on a virtual X display: a short flight over
+  # a small imagery pyramid, its last frame written.
+  find_program(XVFB_RUN xvfb-run)
+  if(TARGET glfw AND XVFB_RUN)
+    set(window_dir ${CMAKE_CURRENT_BINARY_DIR}/view_window)
+    add_test(NAME view_window.pyramid
+      COMMAND planet-tile build ${PROJECT_SOURCE_DIR}/data/marble_bluemarble.jpg --global
+              --tile-size 64 --max-level 2 -o ${window_dir}/marble --force)
+    add_test(NAME view_window.flight
+      COMMAND ${XVFB_RUN} -a -s "-screen 0 640x480x24" $<TARGET_FILE:planet-view>
+              ${window_dir}/marble --frames 5 --size 320x240 --out ${window_dir}/last.png)
+    set_tests_properties(view_window.pyramid PROPERTIES FIXTURES_SETUP planet_view_window)
+    set_tests_properties(view_window.flight PROPERTIES FIXTURES_REQUIRED planet_view_window
+      FAIL_REGULAR_EXPRESSION "planet-view: (error|warning)")
+  endif()
 endif()

@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "cli_test_util.h"
+#include "server_process.h"
 
 namespace planet {
 namespace {
@@ -28,71 +29,7 @@ namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 using nlohmann::json;
 
-// A running `planet-tile serve`; stopped (SIGTERM) by Stop or the destructor.
-class ServerProcess {
- public:
-  explicit ServerProcess(const std::vector<std::string>& args) {
-    int out[2];
-    if (pipe(out) != 0) return;
-    pid_ = fork();
-    if (pid_ == 0) {
-      dup2(out[1], 1);
-      close(out[0]);
-      close(out[1]);
-      std::vector<char*> argv{const_cast<char*>(PLANET_TILE_PATH), const_cast<char*>("serve")};
-      for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-      argv.push_back(nullptr);
-      execv(PLANET_TILE_PATH, argv.data());
-      _exit(127);
-    }
-    close(out[1]);
-    out_ = out[0];
-    // The first line names the address: "planet-tile serve: http://127.0.0.1:PORT/ ...".
-    const auto deadline = Clock::now() + std::chrono::seconds(20);
-    while (output_.find('\n') == std::string::npos && Clock::now() < deadline && !eof_) {
-      ReadSome(100);
-    }
-    const std::size_t at = output_.find("http://127.0.0.1:");
-    if (at != std::string::npos) port_ = std::atoi(output_.c_str() + at + 17);
-  }
-  ~ServerProcess() { Stop(); }
-
-  int port() const { return port_; }
-  const std::string& output() const { return output_; }
-
-  // `signal` (SIGTERM or SIGINT), then the exit status (or 128 + signal);
-  // the rest of the output lands in output().
-  int Stop(int signal = SIGTERM) {
-    if (pid_ <= 0) return status_;
-    kill(pid_, signal);
-    while (ReadSome(5000)) {
-    }
-    int st = 0;
-    waitpid(pid_, &st, 0);
-    close(out_);
-    pid_ = -1;
-    status_ = WIFEXITED(st) ? WEXITSTATUS(st) : 128 + WTERMSIG(st);
-    return status_;
-  }
-
- private:
-  bool ReadSome(int timeout_ms) {
-    pollfd p{out_, POLLIN, 0};
-    if (poll(&p, 1, timeout_ms) <= 0) return false;
-    char buf[4096];
-    const ssize_t n = read(out_, buf, sizeof buf);
-    if (n <= 0) {
-      eof_ = true;
-      return false;
-    }
-    output_.append(buf, static_cast<std::size_t>(n));
-    return true;
-  }
-  pid_t pid_ = -1;
-  int out_ = -1, port_ = 0, status_ = -1;
-  bool eof_ = false;
-  std::string output_;
-};
+using testing::ServerProcess;
 
 // A raw TCP client.
 class Client {

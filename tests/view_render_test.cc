@@ -27,6 +27,7 @@
 #include <glm/glm.hpp>
 
 #include "cli_test_util.h"
+#include "server_process.h"
 #include "planet/body.h"
 #include "test_geotiff.h"
 
@@ -197,15 +198,15 @@ class ViewRenderTest : public ::testing::Test {
       for (int x = 0; x < e.width; ++x) e.values.push_back(Elevation(89.5 - y, -179.5 + x));
     }
     WriteTestTiff(Path("elevation.tif"), e);
-    TestTiff r = e;
-    r.width = 1440;
-    r.height = 720;
-    r.lon_step = r.lat_step = 0.25;
-    r.values.clear();
-    for (int y = 0; y < r.height; ++y) {
-      for (int x = 0; x < r.width; ++x) r.values.push_back(RoughElevation(x, y));
+    TestTiff rough = e;
+    rough.width = 1440;
+    rough.height = 720;
+    rough.lon_step = rough.lat_step = 0.25;
+    rough.values.clear();
+    for (int y = 0; y < rough.height; ++y) {
+      for (int x = 0; x < rough.width; ++x) rough.values.push_back(RoughElevation(x, y));
     }
-    WriteTestTiff(Path("rough.tif"), r);
+    WriteTestTiff(Path("rough.tif"), rough);
     // Imagery: 0.25-degree RGB8.
     TestTiff c;
     c.width = 1440;
@@ -239,12 +240,16 @@ class ViewRenderTest : public ::testing::Test {
   }
   static std::string Path(const std::string& name) { return (*dir_ / name).string(); }
 
-  // Renders `view` with `extra` options; the image's RGB codes.
+  // Renders `view` with `extra` options, from the pyramids `elevation` and
+  // `imagery` (paths or URLs; names are taken in the suite's directory);
+  // the image's RGB codes.
   std::vector<std::uint8_t> Render(const View& view, const std::vector<std::string>& extra,
                                    std::string* out = nullptr,
-                                   const std::string& elevation = "elevation") {
+                                   const std::string& elevation = "elevation",
+                                   const std::string& imagery = "imagery") {
     const std::string png = Path(std::string(view.name) + ".png");
-    std::vector<std::string> args = {Path(elevation), "--imagery", Path("imagery"),
+    auto where = [](const std::string& p) { return p.rfind("http://", 0) == 0 ? p : Path(p); };
+    std::vector<std::string> args = {where(elevation), "--imagery", where(imagery),
                                      "--headless", "--out", png,
                                      "--size", std::to_string(kWidth) + "x" + std::to_string(kHeight),
                                      "--camera", view.CameraOption(),
@@ -402,6 +407,28 @@ TEST_F(ViewRenderTest, CracksShowWithoutSkirts) {
     std::printf("%-8s no skirts: %d holes among %d pixels\n", view.name, h.holes, h.inside);
     EXPECT_GT(h.holes, 5);
   }
+}
+
+// The same frame from `planet-tile serve` over HTTP as from the pyramids
+// on disk, pixel for pixel.
+TEST_F(ViewRenderTest, RendersTheSameOverHttp) {
+  ServerProcess elevation({Path("elevation"), "--port", "0"});
+  ServerProcess imagery({Path("imagery"), "--port", "0"});
+  ASSERT_GT(elevation.port(), 0) << elevation.output();
+  ASSERT_GT(imagery.port(), 0) << imagery.output();
+  auto url = [](const ServerProcess& s) { return "http://127.0.0.1:" + std::to_string(s.port()); };
+  const std::vector<std::uint8_t> local = Render(kCornerView, {});
+  const std::vector<std::uint8_t> remote =
+      Render(kCornerView, {}, nullptr, url(elevation), url(imagery) + "/");
+  ASSERT_EQ(local.size(), std::size_t{kWidth} * kHeight * 3);
+  EXPECT_TRUE(local == remote);
+  // No server there: one message, exit status 1, no image.
+  const std::string png = Path("none.png");
+  const CommandResult r = RunProgram(PLANET_VIEW_PATH, {"http://127.0.0.1:1", "--headless",
+                                                        "--out", png});
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("http://127.0.0.1:1: cannot reach the server"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(png));
 }
 
 }  // namespace

@@ -27,7 +27,7 @@ add_library(planet_view_core STATIC
   gl_context.cc
   renderer.cc
   terrain.cc
-  tile_cache.cc
+  tile_residency.cc
   tile_loader.cc
   tile_source.cc
   viewer.cc

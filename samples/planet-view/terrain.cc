@@ -107,13 +107,13 @@ bool Terrain::BehindHorizon(const glm::dvec3& eye, const glm::dvec3& centre,
 
 void Terrain::Want(const TileKey& tile, const TerrainLayer& layer, double distance,
                    WantList& wanted) {
-  const ResidentTile* resident = layer.cache->FindDeepest(tile, layer.max_level);
+  const ResidentTile* resident = layer.residency->FindDeepest(tile, layer.max_level);
   const int have = resident ? resident->key.level() : -1;
   // The deepest tile on the path that the pyramid may have and that is not
   // resident yet (a regional pyramid lacks some: then a coarser one).
   for (int level = std::min(tile.level(), layer.max_level); level > have; --level) {
     const TileKey want = tile.parent(level);
-    if (layer.cache->IsAbsent(want)) continue;
+    if (layer.residency->IsAbsent(want)) continue;
     if (wanted.seen.insert(want.id()).second) wanted.tiles.push_back({{level, distance}, want});
     return;
   }
@@ -144,7 +144,7 @@ void Terrain::Visit(const TileKey& tile, const Camera& camera, const TerrainLaye
                     const TerrainLayer& imagery, TerrainSelection& out) {
   ++out.stats.visited;
   const ResidentTile* height_data =
-      elevation.cache ? elevation.cache->FindDeepest(tile, elevation.max_level) : nullptr;
+      elevation.residency ? elevation.residency->FindDeepest(tile, elevation.max_level) : nullptr;
   double min_height = 0, max_height = 0;
   if (height_data && !std::isnan(height_data->range.min)) {
     min_height = height_data->range.min * options_.exaggeration;
@@ -165,11 +165,11 @@ void Terrain::Visit(const TileKey& tile, const Camera& camera, const TerrainLaye
 
   // The finest texel of the pyramids that reach this level.
   const int level = tile.level();
-  const int deepest = std::max(elevation.cache ? elevation.max_level : 0,
-                               imagery.cache ? imagery.max_level : 0);
+  const int deepest = std::max(elevation.residency ? elevation.max_level : 0,
+                               imagery.residency ? imagery.max_level : 0);
   int texels = 0;
   for (const TerrainLayer* layer : {&elevation, &imagery}) {
-    if (layer->cache && level < layer->max_level) texels = std::max(texels, layer->tile_size);
+    if (layer->residency && level < layer->max_level) texels = std::max(texels, layer->tile_size);
   }
   if (level < deepest && texels > 0 && out.draws.size() + 4 <= options_.max_tiles) {
     // A texel's ground size, or the sag of the mesh's chords below the
@@ -189,8 +189,8 @@ void Terrain::Visit(const TileKey& tile, const Camera& camera, const TerrainLaye
   draw.key = tile;
   draw.distance = distance;
   if (height_data) draw.elevation = {true, height_data->key, height_data->layer};
-  if (imagery.cache) {
-    if (const ResidentTile* image = imagery.cache->FindDeepest(tile, imagery.max_level)) {
+  if (imagery.residency) {
+    if (const ResidentTile* image = imagery.residency->FindDeepest(tile, imagery.max_level)) {
       draw.imagery = {true, image->key, image->layer};
     }
   }
@@ -199,8 +199,8 @@ void Terrain::Visit(const TileKey& tile, const Camera& camera, const TerrainLaye
   draw.skirt = options_.skirts ? (max_height - lowest_height_) + skirt_sag_ : 0;
   out.draws.push_back(draw);
   out.stats.deepest = std::max(out.stats.deepest, level);
-  if (elevation.cache) Want(tile, elevation, distance, wanted_elevation_);
-  if (imagery.cache) Want(tile, imagery, distance, wanted_imagery_);
+  if (elevation.residency) Want(tile, elevation, distance, wanted_elevation_);
+  if (imagery.residency) Want(tile, imagery, distance, wanted_imagery_);
 }
 
 }  // namespace planet::view

@@ -36,13 +36,13 @@
 #include "planet/body.h"
 #include "planet/mapping.h"
 #include "planet/store.h"
-#include "tile_cache.h"
+#include "tile_residency.h"
 
 namespace planet::view {
 
 /// One pyramid as the terrain uses it.
 struct TerrainLayer {
-  const TileCache* cache = nullptr;  ///< null: there is no such pyramid
+  const TileResidency* residency = nullptr;  ///< null: there is no such pyramid
   int max_level = 0;                 ///< the pyramid's deepest level
   int tile_size = 256;               ///< N, interior pixels per tile side
 };
@@ -101,7 +101,7 @@ class Terrain {
   const TerrainOptions& options() const { return options_; }
 
   /// The tiles to draw from `camera`, with the data resident in the two
-  /// pyramids' caches (a layer without a cache is skipped).
+  /// pyramids' pools (a layer without residency books is skipped).
   TerrainSelection Select(const Camera& camera, const TerrainLayer& elevation,
                           const TerrainLayer& imagery);
 

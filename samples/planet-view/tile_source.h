@@ -38,12 +38,13 @@ class TileSource {
 std::unique_ptr<TileSource> OpenLocalTileSource(const std::string& path);
 
 /// The pyramid that `planet-tile serve` serves at `url` (http://host:port,
-/// optionally with a path prefix): GET {url}/metadata gives a JSON object
-/// whose "manifest" member is the pyramid's manifest and whose "tiles"
-/// member is the URL template of its tiles, "/tiles/{face}/{level}/{x}/{y}.EXT";
-/// GET on a tile's URL gives its stored bytes, or 404 when it is absent.
-/// Throws InputError naming the URL when the server cannot be reached or
-/// answers something else.
+/// optionally with a path prefix; docs/server.md): GET {url}/metadata gives
+/// a JSON object whose "manifest" member is the pyramid's manifest and whose
+/// "tiles" member is the URL template of its tiles (a string or TileJSON's
+/// list of them, absolute or a path under `url`) with {face}, {level}, {x}
+/// and {y}; GET on a tile's URL gives its stored bytes, or 404 when it is
+/// absent. Throws InputError naming the URL when the server cannot be
+/// reached or answers something else.
 std::unique_ptr<TileSource> OpenHttpTileSource(const std::string& url);
 
 /// OpenHttpTileSource for text that starts with http://, else

@@ -83,7 +83,7 @@ Viewer::Viewer(std::unique_ptr<TileSource> elevation, std::unique_ptr<TileSource
   for (PyramidStream* s : {&elevation_, &imagery_}) {
     if (!s->source) continue;
     s->loader = std::make_unique<TileLoader>(*s->source, options.loader_threads);
-    s->cache = std::make_unique<TileCache>(layers);
+    s->residency = std::make_unique<TileResidency>(layers);
     // Level 0 first, in full: the stand-ins of last resort, never evicted.
     std::vector<TileKey> roots;
     for (Face face = 0; face < kFaceCount; ++face) roots.emplace_back(face, 0, 0, 0);
@@ -100,7 +100,7 @@ Viewer::Viewer(std::unique_ptr<TileSource> elevation, std::unique_ptr<TileSource
 TerrainLayer Viewer::Layer(const PyramidStream& stream) const {
   if (!stream.source) return {};
   const PyramidManifest& m = stream.source->manifest();
-  return {stream.cache.get(), m.max_level, m.format.layout.tile_size};
+  return {stream.residency.get(), m.max_level, m.format.layout.tile_size};
 }
 
 std::size_t Viewer::Upload(PyramidStream& stream, bool imagery, std::size_t max_uploads,
@@ -110,15 +110,15 @@ std::size_t Viewer::Upload(PyramidStream& stream, bool imagery, std::size_t max_
     ++taken;
     if (!tile.error.empty()) {
       stream.errors.push_back(tile.error);
-      stream.cache->MarkAbsent(tile.key);  // not asked for again
+      stream.residency->MarkAbsent(tile.key);  // not asked for again
       continue;
     }
     if (!tile.present) {
-      stream.cache->MarkAbsent(tile.key);
+      stream.residency->MarkAbsent(tile.key);
       continue;
     }
     const std::optional<int> layer =
-        stream.cache->Insert(tile.key, tile.range, tile.key.level() == 0, frame_);
+        stream.residency->Insert(tile.key, tile.range, tile.key.level() == 0, frame_);
     if (!layer) {
       ++*dropped;
       continue;
@@ -142,8 +142,8 @@ FrameStats Viewer::RenderFrame(const Camera& camera, std::size_t max_uploads) {
   const auto select_start = Clock::now();
   TerrainSelection selection = terrain_->Select(camera, Layer(elevation_), Layer(imagery_));
   for (const TileDraw& draw : selection.draws) {
-    if (draw.elevation.present) elevation_.cache->Touch(draw.elevation.key, frame_);
-    if (draw.imagery.present) imagery_.cache->Touch(draw.imagery.key, frame_);
+    if (draw.elevation.present) elevation_.residency->Touch(draw.elevation.key, frame_);
+    if (draw.imagery.present) imagery_.residency->Touch(draw.imagery.key, frame_);
   }
   if (elevation_.source) elevation_.loader->SetWanted(selection.wanted_elevation);
   if (imagery_.source) imagery_.loader->SetWanted(selection.wanted_imagery);

@@ -1,7 +1,7 @@
 // planet-view: one frame from start to end.
 //
 // A Viewer ties the pieces together: per pyramid a TileSource, a TileLoader
-// (background threads) and a TileCache (the GPU pool's books), plus the
+// (background threads) and a TileResidency (the GPU pool's books), plus the
 // Terrain selection and the Renderer. A frame (RenderFrame) uploads tiles
 // that finished loading (up to a limit, evicting least recently used ones),
 // selects the tiles to draw, tells the loaders what it wants next, draws
@@ -18,7 +18,7 @@
 #include "planet/mapping.h"
 #include "renderer.h"
 #include "terrain.h"
-#include "tile_cache.h"
+#include "tile_residency.h"
 #include "tile_loader.h"
 #include "tile_source.h"
 
@@ -51,7 +51,7 @@ struct FrameStats {
 struct PyramidStream {
   std::unique_ptr<TileSource> source;
   std::unique_ptr<TileLoader> loader;
-  std::unique_ptr<TileCache> cache;
+  std::unique_ptr<TileResidency> residency;
   std::vector<std::string> errors;  ///< tiles that could not be read or decoded
 };
 

@@ -1,27 +1,27 @@
-#include "tile_cache.h"
+#include "tile_residency.h"
 
 #include <stdexcept>
 
 namespace planet::view {
 
-TileCache::TileCache(int capacity) : capacity_(capacity) {
+TileResidency::TileResidency(int capacity) : capacity_(capacity) {
   if (capacity < 1) throw std::invalid_argument("a tile cache needs at least one layer");
   for (int layer = capacity - 1; layer >= 0; --layer) free_layers_.push_back(layer);
 }
 
-const ResidentTile* TileCache::Find(const TileKey& key) const {
+const ResidentTile* TileResidency::Find(const TileKey& key) const {
   const auto it = tiles_.find(key.id());
   return it == tiles_.end() ? nullptr : &it->second;
 }
 
-const ResidentTile* TileCache::FindDeepest(const TileKey& key, int max_level) const {
+const ResidentTile* TileResidency::FindDeepest(const TileKey& key, int max_level) const {
   for (int level = std::min(key.level(), max_level); level >= 0; --level) {
     if (const ResidentTile* t = Find(key.parent(level))) return t;
   }
   return nullptr;
 }
 
-std::optional<int> TileCache::Insert(const TileKey& key, const TileValueRange& range, bool pinned,
+std::optional<int> TileResidency::Insert(const TileKey& key, const TileValueRange& range, bool pinned,
                                      std::uint64_t frame) {
   if (auto it = tiles_.find(key.id()); it != tiles_.end()) {
     it->second.range = range;
@@ -49,7 +49,7 @@ std::optional<int> TileCache::Insert(const TileKey& key, const TileValueRange& r
   return layer;
 }
 
-void TileCache::Touch(const TileKey& key, std::uint64_t frame) {
+void TileResidency::Touch(const TileKey& key, std::uint64_t frame) {
   if (auto it = tiles_.find(key.id()); it != tiles_.end()) it->second.last_used = frame;
 }
 

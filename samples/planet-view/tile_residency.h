@@ -1,7 +1,7 @@
 // planet-view: which tiles of one pyramid are resident in its GPU texture
 // pool, in which layer, with an LRU budget.
 //
-// The cache only keeps the books (no GL): the renderer uploads a loaded tile
+// It only keeps the books (no GL): the renderer uploads a loaded tile
 // into the layer Insert gives it. Each frame marks the tiles it draws with
 // Touch; Insert then reuses a free layer or evicts the least recently used
 // tile that the current frame does not use. Pinned tiles (level 0, the
@@ -29,10 +29,10 @@ struct ResidentTile {
 };
 
 /// The residency books of one pyramid's texture pool of `capacity` layers.
-class TileCache {
+class TileResidency {
  public:
-  /// A cache of `capacity` >= 1 layers.
-  explicit TileCache(int capacity);
+  /// The books of a pool of `capacity` >= 1 layers.
+  explicit TileResidency(int capacity);
 
   int capacity() const { return capacity_; }
   /// Tiles resident now.
