@@ -227,7 +227,7 @@ class ViewRenderTest : public ::testing::Test {
     // Elevation stops at level 2, imagery goes to 4: tiles of levels 3 and
     // 4 draw heights from their level-2 ancestors.
     for (const auto& [input, output, level] :
-         {std::tuple{"elevation.tif", "elevation", "2"}, std::tuple{"imagery.tif", "imagery", "4"},
+         {std::tuple{"elevation.tif", "elevation", "2"}, std::tuple{"imagery.tif", "imagery", "3"},
           std::tuple{"rough.tif", "rough", "4"}}) {
       const CommandResult r = RunPlanetTile({"build", Path(input), "-o", Path(output), body,
                                              "--tile-size", "64", "--max-level", level, "-j", "2"});

@@ -6,8 +6,8 @@
 in vec2 v_elevation_px;
 in vec2 v_imagery_px;
 in vec3 v_normal;
-in vec3 v_tangent_x;
-in vec3 v_tangent_y;
+in vec3 v_surface;
+in vec2 v_grid;
 in float v_height;
 
 uniform sampler2DArray u_elevation;  // linear filtering
@@ -59,10 +59,17 @@ void main() {
       float right = Sample(v_elevation_px + vec2(0.5, 0.0));
       float up = Sample(v_elevation_px - vec2(0.0, 0.5));
       float down = Sample(v_elevation_px + vec2(0.0, 0.5));
-      if (!isnan(left + right + up + down)) {
+      // The surface's tangents along the grid, dP0/dgx and dP0/dgy, from the
+      // screen-space derivatives of P0 and of g (constant over a triangle).
+      vec3 sx = dFdx(v_surface), sy = dFdy(v_surface);
+      vec2 gx = dFdx(v_grid), gy = dFdy(v_grid);
+      float det = gx.x * gy.y - gy.x * gx.y;
+      if (!isnan(left + right + up + down) && abs(det) > 0.0) {
+        vec3 tx = (sx * gy.y - sy * gx.y) / det;
+        vec3 ty = (sy * gx.x - sx * gy.x) / det;
         float hx = (right - left) * u_elevation_pixels.x * u_exaggeration;
         float hy = (down - up) * u_elevation_pixels.z * u_exaggeration;
-        vec3 m = cross(v_tangent_x + hx * n, v_tangent_y + hy * n);
+        vec3 m = cross(tx + hx * n, ty + hy * n);
         float len = length(m);
         if (len > 0.0) normal = (dot(m, n) < 0.0 ? -m : m) / len;
       }

@@ -26,8 +26,8 @@ uniform sampler2DArray u_elevation;
 out vec2 v_elevation_px;  // position in the elevation tile, stored pixels
 out vec2 v_imagery_px;    // position in the imagery tile, stored pixels
 out vec3 v_normal;        // ellipsoid normal
-out vec3 v_tangent_x;     // dP0 / dgx, metres
-out vec3 v_tangent_y;     // dP0 / dgy, metres
+out vec3 v_surface;       // P0 - eye, metres (the fragment shader's tangents)
+out vec2 v_grid;          // g
 out float v_height;       // height of the data (not exaggerated), metres
 
 // The surface point (height 0) at adjusted (u', v') of the tile's face.
@@ -66,15 +66,6 @@ void main() {
   vec3 p0 = SurfacePoint(adjusted);
   vec3 n = normalize(p0 / vec3(u_radii.x * u_radii.x, u_radii.x * u_radii.x, u_radii.y * u_radii.y));
 
-  // Tangents by one-sided differences towards the face centre, over a step
-  // large enough for float (1e-7 of the radius) and small against the face.
-  const float kStep = 2.0e-4;
-  vec2 s = vec2(adjusted.x > 0.0 ? -kStep : kStep, adjusted.y > 0.0 ? -kStep : kStep);
-  vec3 du = (SurfacePoint(adjusted + vec2(s.x, 0.0)) - p0) / s.x;
-  vec3 dv = (SurfacePoint(adjusted + vec2(0.0, s.y)) - p0) / s.y;
-  v_tangent_x = du * (u_tile_uv.y - u_tile_uv.x);
-  v_tangent_y = dv * (u_tile_uv.z - u_tile_uv.w);
-
   v_elevation_px = vec2(g.x * u_elevation_pixels.x + u_elevation_pixels.y,
                         g.y * u_elevation_pixels.z + u_elevation_pixels.w);
   v_imagery_px = vec2(g.x * u_imagery_pixels.x + u_imagery_pixels.y,
@@ -82,8 +73,9 @@ void main() {
   float h = Height(v_elevation_px);
   v_height = h;
   v_normal = n;
-  vec3 p = p0 + (h * u_exaggeration - a_grid.z * u_skirt) * n;
+  v_grid = g;
   // Eye-relative, so that the eye's large coordinates cancel in two steps.
-  vec3 relative = (p - u_eye_high) - u_eye_low;
+  v_surface = (p0 - u_eye_high) - u_eye_low;
+  vec3 relative = v_surface + (h * u_exaggeration - a_grid.z * u_skirt) * n;
   gl_Position = u_view_projection * vec4(relative, 1.0);
 }
