@@ -8,6 +8,7 @@
 // elevation, or imagery when it is the only one. See docs/renderer.md.
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -149,26 +150,33 @@ void WriteImage(Viewer& viewer, const std::string& path) {
 }
 
 void PrintFrameHeader() {
-  std::printf("%6s %8s %8s %8s %8s %6s %10s %7s %7s %7s\n", "frame", "ms", "upload", "select",
-              "draw", "tiles", "triangles", "deepest", "uploads", "wanted");
+  std::printf("%6s %8s %8s %8s %8s %8s %6s %10s %9s %10s %7s %7s %7s\n", "frame", "ms", "upload",
+              "select", "draw", "gpu", "tiles", "triangles", "vertices", "fragments", "deepest",
+              "uploads", "wanted");
 }
 
 void PrintFrame(int i, const FrameStats& s) {
-  std::printf("%6d %8.2f %8.2f %8.2f %8.2f %6zu %10zu %7d %7zu %7zu\n", i, 1e3 * s.seconds,
-              1e3 * s.upload_seconds, 1e3 * s.select_seconds, 1e3 * s.draw_seconds,
-              s.terrain.drawn, s.triangles, s.terrain.deepest, s.uploads, s.wanted);
+  std::printf("%6d %8.2f %8.2f %8.2f %8.2f %8.2f %6zu %10zu %9llu %10llu %7d %7zu %7zu\n", i,
+              1e3 * s.seconds, 1e3 * s.upload_seconds, 1e3 * s.select_seconds,
+              1e3 * s.draw_seconds, 1e3 * s.gpu.gpu_seconds, s.terrain.drawn, s.triangles,
+              static_cast<unsigned long long>(s.gpu.vertices),
+              static_cast<unsigned long long>(s.gpu.fragments), s.terrain.deepest, s.uploads,
+              s.wanted);
 }
 
 // Statistics of a run of frames, printed at its end.
 struct Flight {
-  std::vector<double> ms;
+  std::vector<double> ms, gpu_ms;
   std::vector<double> triangles;
-  double seconds = 0;
+  double seconds = 0, vertices = 0, fragments = 0;
 
   void Add(const FrameStats& s) {
     ms.push_back(1e3 * s.seconds);
+    gpu_ms.push_back(1e3 * s.gpu.gpu_seconds);
     triangles.push_back(static_cast<double>(s.triangles));
     seconds += s.seconds;
+    vertices += static_cast<double>(s.gpu.vertices);
+    fragments += static_cast<double>(s.gpu.fragments);
   }
   void Print(const Viewer& viewer) const {
     if (ms.empty()) return;
@@ -183,8 +191,14 @@ struct Flight {
                 "(%.1f frames/s)\n",
                 ms.size(), viewer.width(), viewer.height(), mean_ms, Percentile(ms, 0.5),
                 Percentile(ms, 0.95), *std::max_element(ms.begin(), ms.end()), 1e3 / mean_ms);
-    std::printf("triangles per frame mean %.0f, max %.0f\n", mean_tris,
-                *std::max_element(triangles.begin(), triangles.end()));
+    std::printf("gpu ms (GL_TIME_ELAPSED) mean %.2f, median %.2f\n",
+                std::accumulate(gpu_ms.begin(), gpu_ms.end(), 0.0) / gpu_ms.size(),
+                Percentile(gpu_ms, 0.5));
+    std::printf("triangles per frame mean %.0f, max %.0f; shaded per frame: %.0f vertices, %.0f "
+                "fragments (%.2f per pixel)\n",
+                mean_tris, *std::max_element(triangles.begin(), triangles.end()),
+                vertices / ms.size(), fragments / ms.size(),
+                fragments / ms.size() / (static_cast<double>(viewer.width()) * viewer.height()));
     std::printf("tiles loaded %llu in %.2f s: %.1f tiles/s (loader threads %.2f ms per tile)\n",
                 static_cast<unsigned long long>(loaded), seconds, loaded / std::max(seconds, 1e-9),
                 loaded ? 1e3 * busy / loaded : 0.0);
@@ -262,11 +276,16 @@ int Run(const Options& o) {
       flight.Print(viewer);
     } else {
       int frames = 0;
+      // Level 0 is loaded already: the rest of the tiles, as fast as they come.
+      const std::uint64_t before = TilesLoaded(viewer);
+      const auto t0 = std::chrono::steady_clock::now();
       const FrameStats s = viewer.RenderComplete(camera_at(start), 1000, &frames);
-      std::printf("frame: %zu tiles, %zu triangles, deepest level %d, %.2f ms; %d frames to load "
-                  "%llu tiles (%zu still wanted)\n",
-                  s.terrain.drawn, s.triangles, s.terrain.deepest, 1e3 * s.seconds, frames,
-                  static_cast<unsigned long long>(TilesLoaded(viewer)), s.wanted);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const std::uint64_t loaded = TilesLoaded(viewer) - before;
+      std::printf("frame: %zu tiles, %zu triangles, deepest level %d, %.2f ms; %d frames in %.2f s "
+                  "to load %llu tiles (%.0f tiles/s; %zu still wanted)\n",
+                  s.terrain.drawn, s.triangles, s.terrain.deepest, 1e3 * s.seconds, frames, seconds,
+                  static_cast<unsigned long long>(loaded), loaded / std::max(seconds, 1e-9), s.wanted);
       if (s.wanted > 0) {
         std::fprintf(stderr, "planet-view: warning: the view wants more tiles than --gpu-mb %d "
                      "holds; the image shows coarser ones in places\n", o.gpu_mb);

@@ -109,6 +109,14 @@ Renderer::Renderer(const Body& body, const Mapping& mapping,
   // Reversed depth: 1 at the near plane, 0 at infinity, in a float buffer.
   glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
 
+  GLint extensions = 0;
+  glGetIntegerv(GL_NUM_EXTENSIONS, &extensions);
+  for (GLint i = 0; i < extensions; ++i) {
+    const char* name = reinterpret_cast<const char*>(glGetStringi(GL_EXTENSIONS, static_cast<GLuint>(i)));
+    statistics_ = statistics_ || std::string(name) == "GL_ARB_pipeline_statistics_query";
+  }
+  glGenQueries(3, queries_);
+
   glUseProgram(program_);
   SetMappingUniform(program_, mapping_);
   glUniform1i(Uniform(program_, "u_elevation"), 0);
@@ -123,6 +131,7 @@ Renderer::Renderer(const Body& body, const Mapping& mapping,
 }
 
 Renderer::~Renderer() {
+  glDeleteQueries(3, queries_);
   glDeleteFramebuffers(1, &framebuffer_);
   glDeleteRenderbuffers(1, &colour_);
   glDeleteRenderbuffers(1, &depth_);
@@ -252,6 +261,11 @@ void Renderer::Draw(const Camera& camera, const std::vector<TileDraw>& draws) {
   glBindTextureUnit(0, elevation_.texture);
   glBindTextureUnit(1, imagery_.texture);
   glBindVertexArray(vertex_array_);
+  if (statistics_) {
+    glBeginQuery(GL_VERTEX_SHADER_INVOCATIONS_ARB, queries_[0]);
+    glBeginQuery(GL_FRAGMENT_SHADER_INVOCATIONS_ARB, queries_[1]);
+  }
+  glBeginQuery(GL_TIME_ELAPSED, queries_[2]);
 
   const GLint face_normal = Uniform(program_, "u_face_normal");
   const GLint face_u = Uniform(program_, "u_face_u");
@@ -262,7 +276,7 @@ void Renderer::Draw(const Camera& camera, const std::vector<TileDraw>& draws) {
   const GLint elevation_pixels = Uniform(program_, "u_elevation_pixels");
   const GLint imagery_layer = Uniform(program_, "u_imagery_layer");
   const GLint imagery_pixels = Uniform(program_, "u_imagery_pixels");
-  for (const TileDraw& draw : draws) {
+  auto set_tile = [&](const TileDraw& draw) {
     const TileUVBounds b = GetTileUVBounds(draw.key);
     const FaceFrame frame = GetFaceFrame(b.face);
     const glm::vec3 n(ToGlm(frame.normal)), u(ToGlm(frame.u_axis)), v(ToGlm(frame.v_axis));
@@ -284,13 +298,45 @@ void Renderer::Draw(const Camera& camera, const std::vector<TileDraw>& draws) {
       const glm::vec4 m = PixelMap(draw.key, draw.imagery.key, imagery_.layout);
       glUniform4fv(imagery_pixels, 1, &m[0]);
     }
-    const GLsizei count = surface_indices_ + (draw.skirt > 0 ? skirt_indices_ : 0);
-    glDrawElements(GL_TRIANGLES, count, GL_UNSIGNED_INT, nullptr);
+  };
+  // Surfaces front to back, then the skirts: by then the surfaces around a
+  // skirt are in the depth buffer, so it is hidden before it is shaded
+  // except where it fills a crack.
+  for (const TileDraw& draw : draws) {
+    set_tile(draw);
+    glDrawElements(GL_TRIANGLES, surface_indices_, GL_UNSIGNED_INT, nullptr);
+  }
+  const void* skirt_start =
+      reinterpret_cast<const void*>(static_cast<std::uintptr_t>(surface_indices_) * sizeof(GLuint));
+  for (const TileDraw& draw : draws) {
+    if (draw.skirt <= 0) continue;
+    set_tile(draw);
+    glDrawElements(GL_TRIANGLES, skirt_indices_, GL_UNSIGNED_INT, skirt_start);
+  }
+  glEndQuery(GL_TIME_ELAPSED);
+  if (statistics_) {
+    glEndQuery(GL_VERTEX_SHADER_INVOCATIONS_ARB);
+    glEndQuery(GL_FRAGMENT_SHADER_INVOCATIONS_ARB);
   }
   glBindVertexArray(0);
+  drawn_ = true;
 }
 
-void Renderer::Finish() { glFinish(); }
+DrawCounts Renderer::Finish() {
+  glFinish();
+  DrawCounts counts;
+  if (!drawn_) return counts;
+  GLuint64 value = 0;
+  if (statistics_) {
+    glGetQueryObjectui64v(queries_[0], GL_QUERY_RESULT, &value);
+    counts.vertices = value;
+    glGetQueryObjectui64v(queries_[1], GL_QUERY_RESULT, &value);
+    counts.fragments = value;
+  }
+  glGetQueryObjectui64v(queries_[2], GL_QUERY_RESULT, &value);
+  counts.gpu_seconds = 1e-9 * static_cast<double>(value);
+  return counts;
+}
 
 std::vector<std::uint8_t> Renderer::ReadPixels() {
   std::vector<std::uint8_t> rows(static_cast<std::size_t>(options_.width) * options_.height * 4);

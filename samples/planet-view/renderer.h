@@ -49,6 +49,15 @@ struct PoolSpec {
   int layers = 1;
 };
 
+/// What the GPU did for one Draw, from OpenGL queries (zero where the
+/// implementation lacks ARB_pipeline_statistics_query). Unlike times, the
+/// counts do not depend on the machine's load.
+struct DrawCounts {
+  std::uint64_t vertices = 0;   ///< vertex shader invocations
+  std::uint64_t fragments = 0;  ///< fragment shader invocations
+  double gpu_seconds = 0;       ///< GL_TIME_ELAPSED of the draws
+};
+
 /// Draws tiles with the terrain shaders. Needs a current OpenGL 4.5 core
 /// context for its whole life (and is only used on that context's thread).
 class Renderer {
@@ -74,8 +83,9 @@ class Renderer {
   /// Draws `draws` (front to back) seen by `camera` into the framebuffer.
   /// Returns at once; Finish waits for the drawing to complete.
   void Draw(const Camera& camera, const std::vector<TileDraw>& draws);
-  /// Waits until every command issued so far has completed (glFinish).
-  void Finish();
+  /// Waits until every command issued so far has completed (glFinish), and
+  /// returns the counts of the last Draw.
+  DrawCounts Finish();
   /// The image: width x height RGBA8 pixels, sRGB codes, rows top to bottom.
   std::vector<std::uint8_t> ReadPixels();
   /// Copies the image into `framebuffer` (0: a window's), scaled to
@@ -99,6 +109,9 @@ class Renderer {
   GLsizei surface_indices_ = 0, skirt_indices_ = 0;
   Pool elevation_, imagery_;
   bool has_elevation_ = false, has_imagery_ = false;
+  bool statistics_ = false;  // ARB_pipeline_statistics_query
+  GLuint queries_[3] = {0, 0, 0};  // vertices, fragments, time
+  bool drawn_ = false;             // the queries hold a Draw's results
 };
 
 /// One stage of a shader program: its type (GL_VERTEX_SHADER, ...) and its

@@ -152,7 +152,7 @@ FrameStats Viewer::RenderFrame(const Camera& camera, std::size_t max_uploads) {
 
   const auto draw_start = Clock::now();
   renderer_->Draw(camera, selection.draws);
-  renderer_->Finish();
+  stats.gpu = renderer_->Finish();
   stats.draw_seconds = SecondsSince(draw_start);
 
   stats.terrain = selection.stats;

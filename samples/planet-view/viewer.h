@@ -43,6 +43,7 @@ struct FrameStats {
   std::size_t uploads = 0;      ///< tiles uploaded in this frame
   std::size_t dropped = 0;      ///< loaded tiles with no free layer (pool too small)
   std::size_t triangles = 0;    ///< triangles drawn
+  DrawCounts gpu;               ///< shader invocations and GPU time of the draws
   std::size_t wanted = 0;       ///< tiles still wanted after the frame
   TerrainStats terrain;
 };
