@@ -20,7 +20,7 @@ run() {  # name, then planet-view options
   shift
   echo "== $name: planet-view etopo5 --imagery marble --headless --size 1280x720 $*"
   "$view" "$work/etopo5" --imagery "$work/marble" --headless --size 1280x720 "$@" 2>&1 |
-    grep -E '^(frames|triangles|tiles loaded|frame:|planet-view:)'
+    grep -E '^(frames|gpu ms|triangles|tiles loaded|frame:|planet-view:)'
 }
 
 # A cold frame: every tile the view wants, loaded as fast as the loaders go.

@@ -194,7 +194,7 @@ struct Flight {
     std::printf("gpu ms (GL_TIME_ELAPSED) mean %.2f, median %.2f\n",
                 std::accumulate(gpu_ms.begin(), gpu_ms.end(), 0.0) / gpu_ms.size(),
                 Percentile(gpu_ms, 0.5));
-    std::printf("triangles per frame mean %.0f, max %.0f; shaded per frame: %.0f vertices, %.0f "
+    std::printf("triangles per frame mean %.0f, max %.0f; per frame %.0f vertices shaded, %.0f "
                 "fragments (%.2f per pixel)\n",
                 mean_tris, *std::max_element(triangles.begin(), triangles.end()),
                 vertices / ms.size(), fragments / ms.size(),

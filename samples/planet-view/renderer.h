@@ -54,7 +54,9 @@ struct PoolSpec {
 /// counts do not depend on the machine's load.
 struct DrawCounts {
   std::uint64_t vertices = 0;   ///< vertex shader invocations
-  std::uint64_t fragments = 0;  ///< fragment shader invocations
+  /// Fragment shader invocations as the implementation counts them
+  /// (llvmpipe: before its early depth test, so rejected fragments too).
+  std::uint64_t fragments = 0;
   double gpu_seconds = 0;       ///< GL_TIME_ELAPSED of the draws
 };
 
