@@ -361,7 +361,7 @@ TEST_F(ViewRenderTest, ColourMatchesTheRayCastPlace) {
                 max_lon, sum_lon / std::max(checked_lon, 1), max_coarse);
     EXPECT_GT(checked_lat, 200);
     EXPECT_GT(checked_lon, 100);
-    // A texel of the deepest imagery level is about 0.09 degrees.
+    // A texel of the deepest imagery level is about 0.18 degrees.
     EXPECT_LT(max_lat, 0.15);
     EXPECT_LT(max_lon, 0.15);
     EXPECT_LT(std::fabs(sum_lat / checked_lat), 0.02);

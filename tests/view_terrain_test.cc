@@ -1,14 +1,18 @@
 // planet-view's CPU side: camera, fly-through, residency books, bounding
-// volumes, culling and level of detail, tile URL templates. No OpenGL.
+// volumes, culling and level of detail, the tile loader, tile URL templates.
+// No OpenGL.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
+#include <algorithm>
+#include <limits>
 #include <set>
 
 #include "camera.h"
 #include "planet/pyramid.h"
 #include "terrain.h"
+#include "tile_loader.h"
 #include "tile_residency.h"
 #include "tile_source.h"
 
@@ -243,6 +247,69 @@ TEST(TerrainTest, SkirtsReachTheLowestHeightAndBelowTheCoarsestChords) {
   for (const TileDraw& d : bare.Select(Camera(body, {0, 0, 2e7, 0, -90}, 64, 64), layer, {}).draws) {
     EXPECT_EQ(d.skirt, 0);
   }
+}
+
+// Tiles from memory: level-1 tiles of face 0 hold their x + 10 y (one pixel
+// missing in tile (0, 1, 1, 1)), (0, 1, 0, 1) is absent, (0, 1, 1, 0) is corrupt.
+class MemorySource : public TileSource {
+ public:
+  MemorySource() {
+    manifest_.format.layout = {64, 1};
+    manifest_.format.type = TileDataType::kFloat32;
+    manifest_.format.encoding = TileEncoding::kRaw;
+  }
+  const PyramidManifest& manifest() const override { return manifest_; }
+  std::optional<std::vector<std::uint8_t>> ReadBytes(const TileKey& tile) const override {
+    if (tile == TileKey(0, 1, 0, 1)) return std::nullopt;
+    if (tile == TileKey(0, 1, 1, 0)) return std::vector<std::uint8_t>(7, 0);
+    std::vector<float> values(manifest_.format.sample_count(), static_cast<float>(tile.x() + 10 * tile.y()));
+    if (tile == TileKey(0, 1, 1, 1)) values[5] = std::numeric_limits<float>::quiet_NaN();
+    return EncodeElevationTile(manifest_.format, values).bytes;
+  }
+  std::string name() const override { return "memory"; }
+
+ private:
+  PyramidManifest manifest_;
+};
+
+TEST(TileLoaderTest, LoadsDecodesAndReportsEachTileOnce) {
+  MemorySource source;
+  TileLoader loader(source, 2);
+  const std::vector<TileKey> keys = {TileKey(0, 1, 0, 0), TileKey(0, 1, 1, 0), TileKey(0, 1, 0, 1),
+                                     TileKey(0, 1, 1, 1)};
+  loader.SetWanted(keys);
+  loader.SetWanted(keys);  // again: nothing twice
+  std::vector<LoadedTile> done;
+  while (done.size() < keys.size()) {
+    loader.WaitForFinished();
+    for (LoadedTile& t : loader.TakeFinished(10)) done.push_back(std::move(t));
+  }
+  loader.WaitForFinished();
+  EXPECT_TRUE(loader.TakeFinished(10).empty());
+  EXPECT_EQ(loader.pending(), 0u);
+  std::sort(done.begin(), done.end(), [](const auto& a, const auto& b) { return a.key < b.key; });
+  for (const LoadedTile& t : done) {
+    SCOPED_TRACE(t.key.ToString());
+    if (t.key == TileKey(0, 1, 0, 1)) {
+      EXPECT_FALSE(t.present);
+      EXPECT_TRUE(t.error.empty());
+    } else if (t.key == TileKey(0, 1, 1, 0)) {
+      EXPECT_FALSE(t.present);
+      EXPECT_NE(t.error.find("memory tile 0/1/1/0"), std::string::npos) << t.error;
+    } else {
+      ASSERT_TRUE(t.present) << t.error;
+      EXPECT_EQ(t.elevation.size(), 66u * 66u);
+      const float v = static_cast<float>(t.key.x() + 10 * t.key.y());
+      EXPECT_EQ(t.elevation[100], v);
+      // A missing value is drawn at height 0: the range takes it in.
+      EXPECT_EQ(t.range.min, t.key == TileKey(0, 1, 1, 1) ? 0.0f : v);
+      EXPECT_EQ(t.range.max, v);
+    }
+  }
+  const LoaderStats stats = loader.stats();
+  EXPECT_EQ(stats.loaded, 2u);
+  EXPECT_EQ(stats.absent, 1u);
+  EXPECT_EQ(stats.failed, 1u);
 }
 
 TEST(TileSourceTest, ExpandsUrlTemplates) {

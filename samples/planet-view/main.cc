@@ -164,8 +164,20 @@ void PrintFrame(int i, const FrameStats& s) {
               s.wanted);
 }
 
-// Statistics of a run of frames, printed at its end.
+double LoaderBusySeconds(const Viewer& viewer) {
+  double busy = 0;
+  for (const PyramidStream* s : {viewer.elevation(), viewer.imagery()}) {
+    if (s) busy += s->loader->stats().busy_seconds;
+  }
+  return busy;
+}
+
+// Statistics of a run of frames (after the level-0 tiles), printed at its end.
 struct Flight {
+  explicit Flight(const Viewer& viewer)
+      : loaded_before(TilesLoaded(viewer)), busy_before(LoaderBusySeconds(viewer)) {}
+  std::uint64_t loaded_before;
+  double busy_before;
   std::vector<double> ms, gpu_ms;
   std::vector<double> triangles;
   double seconds = 0, vertices = 0, fragments = 0;
@@ -182,11 +194,8 @@ struct Flight {
     if (ms.empty()) return;
     const double mean_ms = std::accumulate(ms.begin(), ms.end(), 0.0) / ms.size();
     const double mean_tris = std::accumulate(triangles.begin(), triangles.end(), 0.0) / triangles.size();
-    const std::uint64_t loaded = TilesLoaded(viewer);
-    double busy = 0;
-    for (const PyramidStream* s : {viewer.elevation(), viewer.imagery()}) {
-      if (s) busy += s->loader->stats().busy_seconds;
-    }
+    const std::uint64_t loaded = TilesLoaded(viewer) - loaded_before;
+    const double busy = LoaderBusySeconds(viewer) - busy_before;
     std::printf("frames %zu at %d x %d: frame ms mean %.2f, median %.2f, p95 %.2f, max %.2f "
                 "(%.1f frames/s)\n",
                 ms.size(), viewer.width(), viewer.height(), mean_ms, Percentile(ms, 0.5),
@@ -264,7 +273,7 @@ int Run(const Options& o) {
                  context.platform().c_str());
     if (o.frames > 0) {
       PrintFrameHeader();
-      Flight flight;
+      Flight flight(viewer);
       for (int i = 0; i < o.frames; ++i) {
         const double t = o.frames > 1 ? static_cast<double>(i) / (o.frames - 1) : 0;
         const FrameStats s = viewer.RenderFrame(
@@ -308,7 +317,7 @@ int Run(const Options& o) {
   std::fprintf(stderr, "planet-view: %s\n", DescribeCurrentContext().c_str());
   CameraPose pose = start;
   double seconds = 0;
-  Flight flight;
+  Flight flight(viewer);
   if (o.frames > 0) PrintFrameHeader();
   for (int i = 0; !window.ShouldClose() && (o.frames == 0 || i < o.frames); ++i) {
     if (o.frames > 0) {

@@ -1,5 +1,6 @@
 #include "tile_loader.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <exception>
@@ -107,7 +108,14 @@ LoadedTile TileLoader::Load(const TileKey& key) const {
         out.rgba[i] = static_cast<std::uint8_t>(image.values[i]);  // exact codes 0..255
       }
     } else {
+      // Where values are missing the renderer draws height 0: the range of
+      // what is drawn includes it.
       out.range = ElevationTileRange(format, image.values);
+      if (std::any_of(image.values.begin(), image.values.end(), [](float v) { return std::isnan(v); })) {
+        out.range = std::isnan(out.range.min) ? TileValueRange{0, 0}
+                                              : TileValueRange{std::min(out.range.min, 0.0f),
+                                                               std::max(out.range.max, 0.0f)};
+      }
       out.elevation = std::move(image.values);
     }
     out.present = true;

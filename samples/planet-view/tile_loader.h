@@ -32,7 +32,9 @@ struct LoadedTile {
   std::string error;
   std::vector<float> elevation;     ///< elevation: S x S values, rows top down, NaN = no data
   std::vector<std::uint8_t> rgba;   ///< imagery: S x S x 4 codes
-  TileValueRange range;             ///< elevation: min/max of the values; imagery: NaN
+  /// Elevation: min/max of the values, widened to 0 when some are missing
+  /// (drawn at height 0 where no tap has data); imagery: NaN.
+  TileValueRange range;
   std::size_t stored_bytes = 0;     ///< bytes read from the source
 };
 

@@ -23,7 +23,7 @@ namespace planet::view {
 struct ResidentTile {
   TileKey key;
   int layer = 0;            ///< layer of the pyramid's texture array
-  TileValueRange range;     ///< elevation: min/max of the stored values (NaN, NaN: none)
+  TileValueRange range;     ///< elevation: the heights it draws (LoadedTile::range)
   std::uint64_t last_used = 0;  ///< the last frame that drew it
   bool pinned = false;      ///< never evicted
 };

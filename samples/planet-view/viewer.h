@@ -29,8 +29,8 @@ struct ViewerOptions {
   TerrainOptions terrain;      ///< its exaggeration and grid are the renderer's too
   RenderOptions render;
   int loader_threads = 2;      ///< per pyramid
-  /// GPU memory for the two texture pools together, bytes (shared in
-  /// proportion to their tile sizes when both exist).
+  /// GPU memory for the two texture pools together, bytes: both get the
+  /// same number of layers (a drawn tile needs one of each), as many as fit.
   std::size_t gpu_budget = std::size_t(256) << 20;
 };
 
