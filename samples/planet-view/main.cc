@@ -88,16 +88,6 @@ std::vector<double> ParseNumbers(const std::string& text, const std::string& nam
   return out;
 }
 
-glm::dvec3 SrgbToLinear(const std::vector<double>& codes) {
-  glm::dvec3 out;
-  for (int c = 0; c < 3; ++c) {
-    if (codes[c] < 0 || codes[c] > 255) throw UsageError("--background codes lie in 0..255");
-    const double v = codes[c] / 255;
-    out[c] = v <= 0.04045 ? v / 12.92 : std::pow((v + 0.055) / 1.055, 2.4);
-  }
-  return out;
-}
-
 CameraPose ParseCamera(const std::string& text, const Body& body) {
   CameraPose pose;
   pose.altitude = 2.24 * body.equatorial_radius();  // the whole planet in a 45-degree view
@@ -241,7 +231,13 @@ int Run(const Options& o) {
   vo.render.width = width;
   vo.render.height = height;
   vo.render.lighting = !o.no_lighting;
-  vo.render.background = SrgbToLinear(ParseNumbers(o.background, "--background", 3, 3));
+  const std::vector<double> background = ParseNumbers(o.background, "--background", 3, 3);
+  for (int c = 0; c < 3; ++c) {
+    if (!(background[c] >= 0 && background[c] <= 255)) {
+      throw UsageError("--background codes lie in 0..255, got '" + o.background + "'");
+    }
+    vo.render.background[c] = static_cast<std::uint8_t>(std::lround(background[c]));
+  }
   vo.loader_threads = o.threads;
   vo.gpu_budget = static_cast<std::size_t>(o.gpu_mb) << 20;
 

@@ -235,6 +235,13 @@ void Renderer::UploadImagery(int layer, std::span<const std::uint8_t> rgba) {
 void Renderer::Draw(const Camera& camera, const std::vector<TileDraw>& draws) {
   glBindFramebuffer(GL_FRAMEBUFFER, framebuffer_);
   glViewport(0, 0, options_.width, options_.height);
+  // The background's codes go in unconverted; the terrain's linear colours
+  // are encoded as they are written.
+  glDisable(GL_FRAMEBUFFER_SRGB);
+  glClearColor(options_.background[0] / 255.0f, options_.background[1] / 255.0f,
+               options_.background[2] / 255.0f, 1.0f);
+  glClearDepth(0.0);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   glEnable(GL_FRAMEBUFFER_SRGB);
   glEnable(GL_DEPTH_TEST);
   glDepthFunc(GL_GREATER);
@@ -243,10 +250,6 @@ void Renderer::Draw(const Camera& camera, const std::vector<TileDraw>& draws) {
   glEnable(GL_CULL_FACE);
   glCullFace(GL_BACK);
   glFrontFace(GL_CCW);
-  glClearColor(static_cast<float>(options_.background.r), static_cast<float>(options_.background.g),
-               static_cast<float>(options_.background.b), 1.0f);
-  glClearDepth(0.0);
-  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
 
   glUseProgram(program_);
   const glm::dvec3 eye = camera.eye();

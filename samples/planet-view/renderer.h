@@ -12,6 +12,7 @@
 // ReadPixels reads or BlitTo copies to a window.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -35,7 +36,7 @@ struct RenderOptions {
   int grid = 32;                   ///< quads per tile side
   double exaggeration = 1;         ///< heights are multiplied by this
   bool lighting = true;            ///< false: imagery or ramp colours as they are
-  glm::dvec3 background{0, 0, 0};  ///< linear light
+  std::array<std::uint8_t, 3> background{0, 0, 0};  ///< sRGB codes, stored as they are
   /// Unit direction towards the light, ECEF; unset: from behind the camera,
   /// above and to the left of it.
   std::optional<glm::dvec3> sun;
