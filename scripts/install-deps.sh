@@ -15,6 +15,11 @@ packages=(
   clang libclang-rt-14-dev llvm  # sanitizer and libFuzzer build, readable reports (docs/reliability.md)
   wrk                         # the server soak test
   slurm-wlm munge             # tests: partitioned builds on a one-node Slurm cluster
+  # planet-view, the renderer sample: OpenGL 4.5 through EGL (Mesa's llvmpipe
+  # without a GPU; libgl1-mesa-dri holds it and must be named), GLM, the
+  # HTTP tile client, and GLFW with Xvfb for the windowed mode and its test.
+  libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libglm-dev
+  libcpp-httplib-dev libglfw3-dev xvfb xauth
 )
 missing=()
 for p in "${packages[@]}"; do
