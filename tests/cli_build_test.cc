@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "cli_test_util.h"
+#include "temp_dir.h"
 #include "planet/store.h"
 #include <sqlite3.h>
 
@@ -46,19 +47,7 @@ class CliBuild : public ::testing::Test {
   std::string Path(const std::string& n) const { return (dir_ / n).string(); }
   // Every file under `root` (or the file itself) with its bytes.
   static std::map<std::string, std::string> Contents(const fs::path& root) {
-    std::map<std::string, std::string> files;
-    auto read = [](const fs::path& p) {
-      std::ifstream in(p, std::ios::binary);
-      return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    };
-    if (fs::is_regular_file(root)) {
-      files[""] = read(root);
-      return files;
-    }
-    for (const auto& e : fs::recursive_directory_iterator(root)) {
-      if (e.is_regular_file()) files[fs::relative(e.path(), root).string()] = read(e.path());
-    }
-    return files;
+    return testing::TreeContents(root);
   }
   std::vector<std::string> Build(const std::string& out, std::vector<std::string> extra = {},
                                  const std::string& input = kEgm) {

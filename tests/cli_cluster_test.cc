@@ -38,19 +38,7 @@ const std::string kEgm = PLANET_DATA_DIR "/egm96_15.tif";
 const std::string kSamples = PLANET_SOURCE_DIR "/samples/cluster";
 
 std::map<std::string, std::string> Contents(const fs::path& root) {
-  std::map<std::string, std::string> files;
-  auto read = [](const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  };
-  if (fs::is_regular_file(root)) {
-    files[""] = read(root);
-    return files;
-  }
-  for (const auto& e : fs::recursive_directory_iterator(root)) {
-    if (e.is_regular_file()) files[fs::relative(e.path(), root).string()] = read(e.path());
-  }
-  return files;
+  return testing::TreeContents(root);
 }
 
 std::vector<std::string> BuildArgs(const std::string& output, std::vector<std::string> extra = {}) {

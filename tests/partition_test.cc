@@ -92,19 +92,7 @@ TEST(PartitionPlan, RunsAreContiguousBalancedAndDeterministic) {
 
 // Every file under `root` (or the file itself) with its bytes.
 std::map<std::string, std::string> Contents(const fs::path& root) {
-  std::map<std::string, std::string> files;
-  auto read = [](const fs::path& p) {
-    std::ifstream in(p, std::ios::binary);
-    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  };
-  if (fs::is_regular_file(root)) {
-    files[""] = read(root);
-    return files;
-  }
-  for (const auto& e : fs::recursive_directory_iterator(root)) {
-    if (e.is_regular_file()) files[fs::relative(e.path(), root).string()] = read(e.path());
-  }
-  return files;
+  return testing::TreeContents(root);
 }
 
 PyramidPartition Part(int index, int count, std::optional<int> unit_level = std::nullopt) {

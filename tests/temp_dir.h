@@ -5,9 +5,33 @@
 #include <unistd.h>
 
 #include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <map>
 #include <string>
 
 namespace planet::testing {
+
+/// Every regular file under `root`, by path relative to `root`, with its
+/// bytes; a single file `root` gives one entry named "". For byte-identity
+/// checks of whole pyramids (directory or archive).
+inline std::map<std::string, std::string> TreeContents(const std::filesystem::path& root) {
+  std::map<std::string, std::string> files;
+  auto read = [](const std::filesystem::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  if (std::filesystem::is_regular_file(root)) {
+    files[""] = read(root);
+    return files;
+  }
+  for (const auto& e : std::filesystem::recursive_directory_iterator(root)) {
+    if (e.is_regular_file()) {
+      files[std::filesystem::relative(e.path(), root).string()] = read(e.path());
+    }
+  }
+  return files;
+}
 
 class TempDirTest : public ::testing::Test {
  protected:
