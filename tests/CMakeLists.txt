@@ -59,6 +59,8 @@ target_link_libraries(store_test PRIVATE OpenImageIO::OpenImageIO SQLite::SQLite
 target_compile_definitions(store_test PRIVATE FMT_EXCEPTIONS=1)
 planet_test(pyramid_test pyramid_test.cc)
 target_link_libraries(pyramid_test PRIVATE planet_geotiff)
+planet_test(regional_build_test regional_build_test.cc)
+target_link_libraries(regional_build_test PRIVATE planet_geotiff)
 planet_test(partition_test partition_test.cc)
 target_link_libraries(partition_test PRIVATE planet_geotiff)
 if(PLANET_BUILD_TOOLS)
