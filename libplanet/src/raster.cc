@@ -191,11 +191,13 @@ class MappedPixels {
 };
 
 // Keeps a range of a MappedPixels mapped while blocks use it; releases its
-// pages when the last goes.
+// pages when the last goes (a range never given a map releases nothing).
 struct MappedRange {
   std::shared_ptr<const MappedPixels> map;
   std::uint64_t offset = 0, bytes = 0;
-  ~MappedRange() { map->Release(offset, bytes); }
+  ~MappedRange() {
+    if (map) map->Release(offset, bytes);
+  }
 };
 
 }  // namespace
