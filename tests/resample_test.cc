@@ -10,6 +10,7 @@
 #include <random>
 
 #include "planet/image_io.h"
+#include "planet/tile.h"
 #include "temp_dir.h"
 #include "test_geotiff.h"
 
@@ -465,6 +466,53 @@ TEST_F(ResampleTest, RowsGoToTheSinkOnceWithResamplesValues) {
   });
   for (int j = 0; j < grid.height; ++j) EXPECT_EQ(seen[j], 1) << j;
   EXPECT_EQ(0, std::memcmp(got.data(), want.data(), want.size() * sizeof(float)));
+}
+
+// ResamplePixels gives the pixels of its rectangles the very bits Resample
+// of the whole grid gives them (pyramid borders copy them bit for bit), and
+// leaves the others alone.
+TEST_F(ResampleTest, PixelsOfRectanglesAreThoseOfTheWholeGrid) {
+  auto elevation = RasterSource::Open(PLANET_DATA_DIR "/etopo5.tif");
+  RasterOpenOptions imagery_options;
+  imagery_options.extent = Extent{};
+  auto imagery = RasterSource::Open(PLANET_DATA_DIR "/marble_bluemarble.jpg", imagery_options);
+  const Body wgs84;
+  for (const RasterSource* source : {elevation.get(), imagery.get()}) {
+    const int nc = source->spec().channels;
+    for (MappingMethod method : {MappingMethod::kQsc, MappingMethod::kAlgebraic}) {
+      const Mapping m(method);
+      for (const TileKey& key : {TileKey(4, 2, 1, 2), TileKey(0, 1, 0, 0), TileKey(1, 3, 7, 3)}) {
+        const int n = 160;
+        const double step = 1.0 / (n * key.tiles_per_side());
+        const FaceGrid grid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
+        ResampleOptions o;
+        o.threads = 1;
+        const std::vector<float> whole = Resample(*source, wgs84, m, grid, o);
+        const PixelRect rects[] = {{0, 0, n, 2}, {0, n - 2, n, n}, {0, 0, 2, n}, {n - 2, 0, n, n},
+                                   {70, 90, 75, 93}};
+        std::vector<float> part(whole.size(), -7.0f);
+        ResamplePixels(*source, wgs84, m, grid, o, rects, part.data());
+        int inside = 0;
+        for (int j = 0; j < n; ++j) {
+          for (int i = 0; i < n; ++i) {
+            bool in = false;
+            for (const PixelRect& r : rects) in = in || (i >= r.x0 && i < r.x1 && j >= r.y0 && j < r.y1);
+            const std::size_t k = (static_cast<std::size_t>(j) * n + i) * nc;
+            for (int c = 0; c < nc; ++c) {
+              if (in) {
+                ASSERT_EQ(0, std::memcmp(&part[k + c], &whole[k + c], sizeof(float)))
+                    << key.ToString() << " " << i << "," << j;
+              } else {
+                ASSERT_EQ(part[k + c], -7.0f) << i << "," << j;
+              }
+            }
+            inside += in;
+          }
+        }
+        EXPECT_EQ(inside, 4 * 2 * n - 4 * 2 * 2 + 5 * 3);  // four 2-pixel strips and the small one
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -508,7 +508,8 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
     std::vector<float> interior, child, tile, edges, fallback;
     // Neighbour interiors of the tile in hand (at most 8), buffers reused.
     struct Neighbour {
-      std::size_t slot = 0;
+      TileKey key;                 // the neighbour
+      std::ptrdiff_t slot = -1;    // its index in the level, -1: no such tile
       const float* data = nullptr;
       std::vector<float> buffer;
     };
@@ -641,21 +642,20 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
         for (int i = 0; i < size; i = (inner_row && i == b - 1) ? n + b : i + 1) {
           const BorderSource src = BorderSourcePixel(key, format.layout, i, j);
           if (!(src.source == last_key) || !last) {
+            // The tiles this one copies from (border rows alternate
+            // between the left and right ones), looked up once each.
             last_key = src.source;
-            last = nullptr;
-            const std::ptrdiff_t si = IndexOf(keys, src.source);
-            if (si >= 0) {
-              const auto slot = static_cast<std::size_t>(si);
-              int found = 0;
-              while (found < s.neighbour_count && s.neighbours[found].slot != slot) ++found;
-              if (found == s.neighbour_count) {
-                Scratch::Neighbour& nb = s.neighbours[s.neighbour_count++];
-                nb.slot = slot;
-                nb.data = edges->View(slot, nb.buffer);
-              }
-              last = s.neighbours[found].data;
-              last_slot = slot;
+            int found = 0;
+            while (found < s.neighbour_count && !(s.neighbours[found].key == src.source)) ++found;
+            if (found == s.neighbour_count) {
+              Scratch::Neighbour& nb = s.neighbours[s.neighbour_count++];
+              nb.key = src.source;
+              nb.slot = IndexOf(keys, src.source);
+              nb.data = nb.slot >= 0 ? edges->View(static_cast<std::size_t>(nb.slot), nb.buffer)
+                                     : nullptr;
             }
+            last = s.neighbours[found].data;
+            last_slot = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, s.neighbours[found].slot));
           }
           if (!last) continue;  // no such tile: no data
           const float* from = edge_layout.Pixel(last, src.x, src.y);

@@ -8,7 +8,9 @@
 #include <exception>
 #include <limits>
 #include <mutex>
+#include <span>
 #include <thread>
+#include <utility>
 
 namespace planet {
 namespace {
@@ -274,23 +276,35 @@ class LatticeCoordinates {
       : chain_(chain), grid_(grid), period_(period), max_error_(max_error),
         columns_(grid.width + 2) {}
 
-  // Prepares grid rows [r0, r1] (r0 >= -1, r1 <= height).
-  void Plan(int r0, int r1) {
+  // Prepares grid rows [r0, r1] (r0 >= -1, r1 <= height): all lattice
+  // columns, or (`spans` not empty) the cells that reach any of the
+  // lattice column ranges [first, last] in `spans` (cells do not depend on
+  // one another, so those columns come out as they would with all cells).
+  void Plan(int r0, int r1, std::span<const std::pair<int, int>> spans = {}) {
     cells_.clear();
     top_.clear();
     std::vector<int> rows = Breaks(r0, r1, /*rows=*/true);
     std::vector<int> cols = Breaks(0, columns_ - 1, /*rows=*/false);
+    auto wanted = [&](int c0, int c1) {
+      if (spans.empty()) return true;
+      for (const auto& [first, last] : spans) {
+        if (c0 <= last && c1 >= first) return true;
+      }
+      return false;
+    };
     for (std::size_t a = 0; a + 1 < rows.size(); ++a) {
       Band band{rows[a], rows[a + 1], {}};
       for (std::size_t b = 0; b + 1 < cols.size(); ++b) {
+        if (!wanted(cols[b], cols[b + 1])) continue;
         band.cells.push_back(Build(cols[b], cols[b + 1], rows[a], rows[a + 1], nullptr));
       }
       top_.push_back(std::move(band));
     }
   }
 
-  // Fills xs[0..width + 2), ys with lattice row r (a row Plan covered); in
-  // a global raster x is wrapped into [0, period).
+  // Fills xs[0..width + 2), ys with lattice row r (a row Plan covered; only
+  // the planned cells' columns); in a global raster x is wrapped into
+  // [0, period).
   void Row(int r, double* xs, double* ys) {
     for (const Band& band : top_) {
       if (r < band.r0 || r > band.r1) continue;
@@ -872,11 +886,25 @@ class ChunkResampler {
   // Resamples rows [j0, j1) into `out`, which holds `band` rows: rows go
   // to out in bands of that many, each handed to deliver(first, end, out)
   // when complete.
+  // Resamples rows [j0, j1) into `out`, which holds `band` rows: rows go
+  // to out in bands of that many, each handed to deliver(first, end, out)
+  // when complete. With `rects`, only the pixels inside them (the others
+  // are left alone), with the values the whole chunk would give them.
   template <typename Deliver>
-  void Run(int j0, int j1, float* out, int band, Deliver&& deliver) {
+  void Run(int j0, int j1, float* out, int band, Deliver&& deliver,
+           std::span<const PixelRect> rects = {}) {
     const int w = grid_.width;
+    // The lattice columns the pixels wanted need (a pixel's own and its two
+    // neighbours', for the footprint), and whether any row of the chunk is.
+    std::vector<std::pair<int, int>> spans;
+    if (!rects.empty()) {
+      for (const PixelRect& r : rects) {
+        if (r.y0 < j1 && r.y1 > j0 && r.x0 < r.x1) spans.emplace_back(r.x0, r.x1 + 1);
+      }
+      if (spans.empty()) return;
+    }
     int band_start = j0;
-    lattice_.Plan(j0 - 1, j1);
+    lattice_.Plan(j0 - 1, j1, spans);
     // Coordinate rows j - 1, j, j + 1 in turn.
     Row* prev = &rows_[0];
     Row* cur = &rows_[1];
@@ -886,50 +914,13 @@ class ChunkResampler {
     for (int j = j0; j < j1; ++j) {
       lattice_.Row(j + 1, next->x.data(), next->y.data());
       float* row = out + static_cast<std::size_t>(j - band_start) * w * NC;
-      const int rt = RowRegion(j), rt_next = RowRegion(j + 1);
-      const double* x = cur->x.data() + 1;  // pixel i at x[i]
-      const double* y = cur->y.data() + 1;
-      const double* xn = next->x.data() + 1;
-      const double* yn = next->y.data() + 1;
-      const double* xp = prev->x.data() + 1;
-      const double* yp = prev->y.data() + 1;
-      // Which pixels cover 1.5 input pixels or more along an axis (their
-      // value is a footprint mean); the others are point samples.
-      std::uint8_t* wide = wide_.data();
-      if (cap_ == 1) {
-        std::fill(wide, wide + w, 0);
-      } else if (rt == 0 && rt_next == 0 && interior_) {
-        // Forward differences throughout (but for the last pixel, whose
-        // right neighbour may lie on another face): a loop that vectorises.
-        // Across the antimeridian a step is the shorter way round (x is
-        // wrapped into [0, period)); only its length matters here.
-        const double period = half_period_ > 0 ? 2 * half_period_ : kHuge;
-        for (int i = 0; i + 1 < w; ++i) {
-          double ax = std::fabs(x[i + 1] - x[i]), bx = std::fabs(xn[i] - x[i]);
-          ax = std::min(ax, period - ax);
-          bx = std::min(bx, period - bx);
-          const double ay = y[i + 1] - y[i], by = yn[i] - y[i];
-          wide[i] = (ax * ax + ay * ay >= 2.25) | (bx * bx + by * by >= 2.25);
-        }
-        Extent extent = FootprintOf(w - 1, rt, rt_next, x, y, xn, yn, xp, yp);
-        wide[w - 1] = extent.na > 1 || extent.nb > 1;
+      const Rows r{j, cur, next, prev};
+      if (rects.empty()) {
+        SampleRow(r, 0, w, row);
       } else {
-        for (int i = 0; i < w; ++i) {
-          const Extent extent = FootprintOf(i, rt, rt_next, x, y, xn, yn, xp, yp);
-          wide[i] = extent.na > 1 || extent.nb > 1;
+        for (const PixelRect& rect : rects) {
+          if (j >= rect.y0 && j < rect.y1) SampleRow(r, std::max(0, rect.x0), std::min(w, rect.x1), row);
         }
-      }
-      // Runs of point samples between footprint means.
-      for (int i = 0; i < w;) {
-        const auto* hit = static_cast<const std::uint8_t*>(std::memchr(wide + i, 1, w - i));
-        const int end = hit ? static_cast<int>(hit - wide) : w;
-        if (end > i) sampler_.PointRun(x + i, y + i, end - i, row + static_cast<std::size_t>(i) * NC);
-        if (end == w) break;
-        const Extent e = FootprintOf(end, rt, rt_next, x, y, xn, yn, xp, yp);
-        // Box filter over the footprint: the mean of na x nb samples.
-        sampler_.Footprint(x[end], y[end], e.ax, e.ay, e.bx, e.by, e.na, e.nb,
-                           row + static_cast<std::size_t>(end) * NC);
-        i = end + 1;
       }
       if (j + 1 - band_start == band || j + 1 == j1) {
         deliver(band_start, j + 1, static_cast<const float*>(out));
@@ -946,7 +937,67 @@ class ChunkResampler {
   struct Row {
     std::vector<double> x, y;
   };
+  // Grid row j's coordinate rows: its own, the next and the previous.
+  struct Rows {
+    int j;
+    const Row *cur, *next, *prev;
+  };
   static constexpr double kHuge = 1e300;  // a "period" that never wraps
+
+  // Pixels [a, b) of grid row r.j into row (the row's first pixel at row).
+  void SampleRow(const Rows& r, int a, int b, float* row) {
+    if (a >= b) return;
+    const int w = grid_.width;
+    const int rt = RowRegion(r.j), rt_next = RowRegion(r.j + 1);
+    const double* x = r.cur->x.data() + 1;  // pixel i at x[i]
+    const double* y = r.cur->y.data() + 1;
+    const double* xn = r.next->x.data() + 1;
+    const double* yn = r.next->y.data() + 1;
+    const double* xp = r.prev->x.data() + 1;
+    const double* yp = r.prev->y.data() + 1;
+    // Which pixels cover 1.5 input pixels or more along an axis (their
+    // value is a footprint mean); the others are point samples.
+    std::uint8_t* wide = wide_.data();
+    if (cap_ == 1) {
+      std::fill(wide + a, wide + b, 0);
+    } else if (rt == 0 && rt_next == 0 && interior_) {
+      // Forward differences throughout (but for the last pixel, whose
+      // right neighbour may lie on another face): a loop that vectorises.
+      // Across the antimeridian a step is the shorter way round (x is
+      // wrapped into [0, period)); only its length matters here, and the
+      // test gives what FootprintOf gives.
+      const double period = half_period_ > 0 ? 2 * half_period_ : kHuge;
+      const int last = std::min(b, w - 1);
+      for (int i = a; i < last; ++i) {
+        double ax = std::fabs(x[i + 1] - x[i]), bx = std::fabs(xn[i] - x[i]);
+        ax = std::min(ax, period - ax);
+        bx = std::min(bx, period - bx);
+        const double ay = y[i + 1] - y[i], by = yn[i] - y[i];
+        wide[i] = (ax * ax + ay * ay >= 2.25) | (bx * bx + by * by >= 2.25);
+      }
+      if (b == w) {
+        const Extent extent = FootprintOf(w - 1, rt, rt_next, x, y, xn, yn, xp, yp);
+        wide[w - 1] = extent.na > 1 || extent.nb > 1;
+      }
+    } else {
+      for (int i = a; i < b; ++i) {
+        const Extent extent = FootprintOf(i, rt, rt_next, x, y, xn, yn, xp, yp);
+        wide[i] = extent.na > 1 || extent.nb > 1;
+      }
+    }
+    // Runs of point samples between footprint means.
+    for (int i = a; i < b;) {
+      const auto* hit = static_cast<const std::uint8_t*>(std::memchr(wide + i, 1, b - i));
+      const int end = hit ? static_cast<int>(hit - wide) : b;
+      if (end > i) sampler_.PointRun(x + i, y + i, end - i, row + static_cast<std::size_t>(i) * NC);
+      if (end == b) break;
+      const Extent e = FootprintOf(end, rt, rt_next, x, y, xn, yn, xp, yp);
+      // Box filter over the footprint: the mean of na x nb samples.
+      sampler_.Footprint(x[end], y[end], e.ax, e.ay, e.bx, e.by, e.na, e.nb,
+                         row + static_cast<std::size_t>(end) * NC);
+      i = end + 1;
+    }
+  }
   // A pixel's footprint: its steps to the neighbouring pixel centres along
   // its two axes, in input pixels, and the samples per axis of its mean.
   struct Extent {
@@ -1008,7 +1059,7 @@ class ChunkResampler {
 template <typename Target, typename Deliver>
 void RunChunks(const RasterSource& source, const Body& body, const Mapping& mapping,
                const FaceGrid& grid, const ResampleOptions& options, Target target,
-               Deliver deliver) {
+               Deliver deliver, std::span<const PixelRect> rects = {}) {
   const int nc = source.spec().channels;
   const int chunks = (grid.height + kChunkRows - 1) / kChunkRows;
   int threads = options.threads > 0 ? options.threads
@@ -1027,7 +1078,7 @@ void RunChunks(const RasterSource& source, const Body& body, const Mapping& mapp
       for (int c; (c = next_chunk.fetch_add(1)) < chunks;) {
         const int j0 = c * kChunkRows, j1 = std::min(grid.height, j0 + kChunkRows);
         if (float* values = target(j0)) {
-          chunk.Run(j0, j1, values, kChunkRows, [](int, int, const float*) {});
+          chunk.Run(j0, j1, values, kChunkRows, [](int, int, const float*) {}, rects);
         } else {
           // Into this worker's buffer, handed over in bands of kSinkRows.
           own.resize(static_cast<std::size_t>(kSinkRows) * grid.width * NC);
@@ -1090,6 +1141,16 @@ void ResampleRows(const RasterSource& source, const Body& body, const Mapping& m
   RunChunks(
       source, body, mapping, grid, options, [](int) -> float* { return nullptr; },
       [&](int j0, int j1, const float* values) { sink(j0, j1, values); });
+}
+
+void ResamplePixels(const RasterSource& source, const Body& body, const Mapping& mapping,
+                    const FaceGrid& grid, const ResampleOptions& options,
+                    std::span<const PixelRect> rects, float* out) {
+  if (rects.empty()) return;
+  const std::size_t row_floats = static_cast<std::size_t>(grid.width) * source.spec().channels;
+  RunChunks(
+      source, body, mapping, grid, options, [&](int j0) { return out + j0 * row_floats; },
+      [](int, int, const float*) {}, rects);
 }
 
 std::vector<float> Resample(const RasterSource& source, const Body& body, const Mapping& mapping,

@@ -267,11 +267,19 @@ const char* TileFormat::extension() const {
 TileValueRange ElevationTileRange(const TileFormat& format, std::span<const float> values) {
   CheckSize(format, values.size(), "elevation tile");
   float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-  for (float v : values) {
-    if (format.type == TileDataType::kInt16) v = DequantizeInt16(format, QuantizeInt16(format, v));
-    if (v == v) {
-      lo = std::min(lo, v);
-      hi = std::max(hi, v);
+  if (format.type == TileDataType::kInt16) {
+    for (float v : values) {
+      v = DequantizeInt16(format, QuantizeInt16(format, v));
+      if (v == v) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+    }
+  } else {
+    // NaN (no data) fails both comparisons and leaves the range alone.
+    for (const float v : values) {
+      lo = v < lo ? v : lo;
+      hi = v > hi ? v : hi;
     }
   }
   if (lo > hi) lo = hi = std::numeric_limits<float>::quiet_NaN();

@@ -46,6 +46,7 @@
 
 #include <functional>
 #include <optional>
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -111,6 +112,20 @@ using ResampleSink = std::function<void(int row0, int row1, const float* values)
 /// Resample gives.
 void ResampleRows(const RasterSource& source, const Body& body, const Mapping& mapping,
                   const FaceGrid& grid, const ResampleOptions& options, const ResampleSink& sink);
+
+/// A rectangle of grid pixels: columns [x0, x1), rows [y0, y1).
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+/// Resample for the grid pixels inside `rects` only: each gets exactly the
+/// value (the same bits) Resample of the whole grid gives it, into `out`
+/// laid out as Resample's (other pixels are left as they are). Costs about
+/// the share of the grid the rectangles cover, plus the coordinate cells
+/// they touch: for a pyramid tile's edge strips, ahead of its interior.
+void ResamplePixels(const RasterSource& source, const Body& body, const Mapping& mapping,
+                    const FaceGrid& grid, const ResampleOptions& options,
+                    std::span<const PixelRect> rects, float* out);
 
 /// Convenience: the result as a vector.
 std::vector<float> Resample(const RasterSource& source, const Body& body,
