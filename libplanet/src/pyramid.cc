@@ -21,8 +21,10 @@
 #include <list>
 #include <mutex>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <thread>
+#include <tuple>
 #include <unordered_map>
 
 #include "planet/image_io.h"
@@ -115,6 +117,136 @@ struct EdgeLayout {
     if (x >= n - b) return right + (static_cast<std::size_t>(y) * b + x - (n - b)) * channels;
     return nullptr;
   }
+};
+
+// Box-filters the n x n interior `child` 2 x 2 into the n/2 x n/2 quarter
+// of the n x n interior `parent` at (ox, oy): each parent pixel the mean of
+// the valid ones of its four children (NaN: none valid), colour weighted by
+// alpha where the last channel is alpha.
+void MipQuarter(const float* child, float* parent, int n, int channels, bool alpha, int ox,
+                int oy) {
+  for (int j = 0; j < n / 2; ++j) {
+    for (int i = 0; i < n / 2; ++i) {
+      float* out = &parent[((oy + j) * static_cast<std::size_t>(n) + ox + i) * channels];
+      float sum[4] = {0, 0, 0, 0};
+      float alpha_sum = 0;
+      int count = 0;
+      for (int dy = 0; dy < 2; ++dy) {
+        for (int dx = 0; dx < 2; ++dx) {
+          const float* p = &child[((2 * j + dy) * static_cast<std::size_t>(n) + 2 * i + dx) * channels];
+          if (p[0] != p[0]) continue;
+          ++count;
+          if (alpha) {
+            const float a = p[channels - 1];
+            for (int ch = 0; ch < channels - 1; ++ch) sum[ch] += p[ch] * a;
+            alpha_sum += a;
+          } else {
+            for (int ch = 0; ch < channels; ++ch) sum[ch] += p[ch];
+          }
+        }
+      }
+      if (count == 0) continue;  // stays NaN
+      if (alpha) {
+        for (int ch = 0; ch < channels - 1; ++ch) out[ch] = alpha_sum > 0 ? sum[ch] / alpha_sum : 0.0f;
+        out[channels - 1] = alpha_sum / count;
+      } else {
+        for (int ch = 0; ch < channels; ++ch) out[ch] = sum[ch] / count;
+      }
+    }
+  }
+}
+
+// The next coarser level's interiors (and their edge strips), assembled as
+// the children come, in any order and from many threads: a parent is
+// stored once its last child present is in. Only the parents being
+// assembled are in memory beside the stores.
+class ParentLevel {
+ public:
+  ParentLevel(const std::vector<TileKey>& children, const std::vector<TileKey>& parents, int n,
+              int channels, bool alpha, const EdgeLayout& edges, std::size_t budget,
+              const fs::path& dir)
+      : parents_(parents), n_(n), channels_(channels), alpha_(alpha), layout_(edges),
+        interiors_(std::make_unique<detail::InteriorStore>(
+            parents.size(), static_cast<std::size_t>(n) * n * channels, budget, dir)),
+        edges_(std::make_unique<detail::InteriorStore>(parents.size(), edges.floats(), budget, dir)),
+        parent_of_(children.size()),
+        children_left_(parents.size(), 0) {
+    for (std::size_t k = 0; k < children.size(); ++k) {
+      parent_of_[k] = IndexOf(parents, children[k].parent());
+      if (parent_of_[k] >= 0) ++children_left_[static_cast<std::size_t>(parent_of_[k])];
+    }
+    for (std::size_t p = 0; p < parents.size(); ++p) {
+      if (children_left_[p] == 0) childless_.push_back(p);
+    }
+  }
+
+  // Whether child k has a parent here (else Add ignores it).
+  bool HasParent(std::size_t k) const { return parent_of_[k] >= 0; }
+
+  // Box-filters child k's interior into its parent's quarter; stores the
+  // parent when it is complete. `edges` is scratch of edge-strip size.
+  void Add(std::size_t k, const TileKey& key, const float* child, std::vector<float>& edges) {
+    if (parent_of_[k] < 0) return;
+    const auto parent = static_cast<std::size_t>(parent_of_[k]);
+    float* out = nullptr;
+    {
+      std::lock_guard lock(mutex_);
+      auto [it, fresh] = assembling_.try_emplace(parent);
+      if (fresh) {
+        if (!spare_.empty()) {
+          it->second = std::move(spare_.back());
+          spare_.pop_back();
+        }
+        it->second.assign(interiors_->floats(), kNaN);
+      }
+      out = it->second.data();  // stays put: never resized while assembling
+    }
+    const TileKey& p = parents_[parent];
+    MipQuarter(child, out, n_, channels_, alpha_, static_cast<int>(key.x() - 2 * p.x()) * (n_ / 2),
+               static_cast<int>(key.y() - 2 * p.y()) * (n_ / 2));
+    std::vector<float> done;
+    {
+      std::lock_guard lock(mutex_);
+      if (--children_left_[parent] == 0) {
+        auto it = assembling_.find(parent);
+        done = std::move(it->second);
+        assembling_.erase(it);
+      }
+    }
+    if (done.empty()) return;
+    Store(parent, done.data(), edges);
+    std::lock_guard lock(mutex_);
+    spare_.push_back(std::move(done));
+  }
+
+  // Stores the parents without a child (no data throughout) and hands over
+  // the interiors and edge strips; call once, after every Add.
+  std::pair<std::unique_ptr<detail::InteriorStore>, std::unique_ptr<detail::InteriorStore>>
+  Finish(std::vector<float>& edges) {
+    std::vector<float> empty;
+    if (!childless_.empty()) empty.assign(interiors_->floats(), kNaN);
+    for (const std::size_t p : childless_) Store(p, empty.data(), edges);
+    return {std::move(interiors_), std::move(edges_)};
+  }
+
+ private:
+  void Store(std::size_t parent, const float* interior, std::vector<float>& edges) {
+    interiors_->Write(parent, interior);
+    layout_.Pack(interior, edges.data());
+    edges_->Write(parent, edges.data());
+  }
+
+  const std::vector<TileKey>& parents_;
+  int n_, channels_;
+  bool alpha_;
+  EdgeLayout layout_;
+  std::unique_ptr<detail::InteriorStore> interiors_, edges_;
+  std::vector<std::ptrdiff_t> parent_of_;   // per child: its parent's index, -1: none
+  std::vector<int> children_left_;          // per parent
+  std::vector<std::size_t> childless_;      // parents without a child present
+  std::mutex mutex_;
+  std::unordered_map<std::size_t, std::vector<float>> assembling_;
+  std::vector<std::vector<float>> spare_;
 };
 
 std::string Crc32OfFile(const std::string& path, std::uint64_t* size) {
@@ -477,10 +609,10 @@ BuildTimings LevelLoop::timings() const {
 std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& levels,
                                               const std::vector<TileKey>* finer_keys,
                                               std::unique_ptr<InteriorStore> finer) {
+  if (levels.empty()) return finer;
   const TileFormat& format = c_.format;
   const int n = format.layout.tile_size, b = format.layout.border, size = format.stored_size();
   const int channels = c_.channels;
-  const bool alpha = c_.alpha;
   const bool imagery = format.type == TileDataType::kRgba8;
   const int threads = std::max(1, c_.threads);
   TileWriter& writer = *c_.writer;
@@ -505,12 +637,12 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
 
   // Per-worker scratch, reused (first touches of fresh memory are slow).
   struct Scratch {
-    std::vector<float> interior, child, tile, edges, fallback;
-    // Neighbour interiors of the tile in hand (at most 8), buffers reused.
+    std::vector<float> interior, child, tile, edges;
+    // Edge strips of the tile in hand's neighbours (at most 8), buffers
+    // reused.
     struct Neighbour {
-      TileKey key;                 // the neighbour
-      std::ptrdiff_t slot = -1;    // its index in the level, -1: no such tile
-      const float* data = nullptr;
+      TileKey key;
+      const float* data = nullptr;  // null: no such tile
       std::vector<float> buffer;
     };
     std::array<Neighbour, 9> neighbours;
@@ -520,114 +652,128 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
   std::vector<Scratch> scratch(threads);
   for (Scratch& s : scratch) {
     s.interior.resize(interior_floats);
-    s.child.resize(interior_floats);
-    s.tile.resize(format.stored_size() * static_cast<std::size_t>(size) * channels);
+    s.tile.resize(static_cast<std::size_t>(size) * size * channels);
     s.edges.resize(edge_layout.floats());
   }
+  // The pixels of a tile's interior that neighbours' borders copy (its
+  // edge strips), as rectangles of its grid.
+  const PixelRect edge_rects[] = {{0, 0, n, b}, {0, n - b, n, n}, {0, b, b, n - b}, {n - b, b, n, n - b}};
+  auto tile_grid = [&](const TileKey& key) {
+    const double step = 1.0 / (static_cast<double>(n) * key.tiles_per_side());
+    return FaceGrid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
+  };
+  ResampleOptions one_thread = c_.resample;
+  one_thread.threads = 1;
+  // A resume: the interior of a complete staged float32 tile, decoded into
+  // s.interior; false where there is none or it does not decode.
+  auto staged_interior = [&](const TileKey& key, Scratch& s) {
+    if (!lossless || !writer.Has(key)) return false;
+    const auto bytes = writer.ReadStaged(key);
+    if (!bytes) return false;
+    try {
+      const TileImage img = DecodeTile(format, *bytes, "staged tile " + key.ToString());
+      for (int j = 0; j < n; ++j) {
+        std::memcpy(&s.interior[j * static_cast<std::size_t>(n)],
+                    &img.values[(j + b) * static_cast<std::size_t>(size) + b], sizeof(float) * n);
+      }
+      return true;
+    } catch (const InputError&) {
+      return false;
+    }
+  };
 
-  for (const LevelWork& work : levels) {
-    const std::vector<TileKey>& keys = *work.keys;
-    const bool resampling = !finer;
-    auto current =
-        std::make_unique<InteriorStore>(keys.size(), interior_floats, c_.memory_budget, c_.temp_dir);
-    // Edge strips of the same interiors: what pass 2 reads of neighbours.
-    auto edges = std::make_unique<InteriorStore>(keys.size(), edge_layout.floats(),
-                                                 c_.memory_budget, c_.temp_dir);
-    auto store_interior = [&](std::size_t k, Scratch& s) {
-      current->Write(k, s.interior.data());
+  // The first level's edge strips (what borders copy) and, unless it is
+  // resampled, its interiors.
+  std::unique_ptr<InteriorStore> interiors, edges;
+  const bool resampling = !finer;
+  // Tiles a resume must write again although the staging area has them.
+  std::vector<char> rewrite(levels.front().keys->size(), 0);
+  if (resampling) {
+    // Every tile's edge strips alone first (ResamplePixels: the very bits
+    // its whole resampling gives them), so that each tile can then be
+    // resampled, bordered, encoded and mipped in one go: the resampled
+    // level's interiors are never stored.
+    const std::vector<TileKey>& keys = *levels.front().keys;
+    edges = std::make_unique<InteriorStore>(keys.size(), edge_layout.floats(), c_.memory_budget,
+                                            c_.temp_dir);
+    ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
+      Scratch& s = scratch[w];
+      const TileKey& key = keys[k];
+      const auto t0 = Clock::now();
+      if (!staged_interior(key, s)) {
+        if (lossless && writer.Has(key)) rewrite[k] = 1;  // unreadable: make it again
+        ResamplePixels(*c_.source, *c_.body, *c_.mapping, tile_grid(key), one_thread, edge_rects,
+                       s.interior.data());
+      }
       edge_layout.Pack(s.interior.data(), s.edges.data());
       edges->Write(k, s.edges.data());
-    };
-    // Tiles a resume must write again although the staging area has them.
-    std::vector<char> rewrite(keys.size(), 0);
-    // Pass 1: interiors.
-    ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
-      Scratch& s = scratch[w];
-      const TileKey& key = keys[k];
-      if (resampling && lossless && writer.Has(key)) {
-        // A resume: a complete float32 tile holds its interior exactly.
-        const auto bytes = writer.ReadStaged(key);
-        try {
-          if (bytes) {
-            const TileImage img = DecodeTile(format, *bytes, "staged tile " + key.ToString());
-            for (int j = 0; j < n; ++j) {
-              std::memcpy(&s.interior[j * static_cast<std::size_t>(n)],
-                          &img.values[(j + b) * static_cast<std::size_t>(size) + b],
-                          sizeof(float) * n);
-            }
-            store_interior(k, s);
-            report(true);
-            return;
-          }
-        } catch (const InputError&) {
-        }
-        rewrite[k] = 1;  // unreadable: resample and write it again
-      }
-      if (resampling) {
-        const auto t0 = Clock::now();
-        const double step = 1.0 / (static_cast<double>(n) * key.tiles_per_side());
-        const FaceGrid grid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
-        ResampleOptions ro = c_.resample;
-        ro.threads = 1;
-        Resample(*c_.source, *c_.body, *c_.mapping, grid, ro, s.interior.data());
-        clk.resample.Add(t0);
-        report(true);
-      } else {
-        const auto t0 = Clock::now();
-        std::fill(s.interior.begin(), s.interior.end(), kNaN);
-        for (const TileKey& c : key.children()) {
-          const std::ptrdiff_t ci = IndexOf(*finer_keys, c);
-          if (ci < 0) continue;
-          finer->Read(static_cast<std::size_t>(ci), s.child.data());
-          const int ox = static_cast<int>(c.x() - 2 * key.x()) * (n / 2);
-          const int oy = static_cast<int>(c.y() - 2 * key.y()) * (n / 2);
-          for (int j = 0; j < n / 2; ++j) {
-            for (int i = 0; i < n / 2; ++i) {
-              float* out = &s.interior[((oy + j) * static_cast<std::size_t>(n) + ox + i) * channels];
-              float sum[4] = {0, 0, 0, 0};
-              float alpha_sum = 0;
-              int count = 0;
-              for (int dy = 0; dy < 2; ++dy) {
-                for (int dx = 0; dx < 2; ++dx) {
-                  const float* p =
-                      &s.child[((2 * j + dy) * static_cast<std::size_t>(n) + 2 * i + dx) * channels];
-                  if (p[0] != p[0]) continue;
-                  ++count;
-                  if (alpha) {
-                    const float a = p[channels - 1];
-                    for (int ch = 0; ch < channels - 1; ++ch) sum[ch] += p[ch] * a;
-                    alpha_sum += a;
-                  } else {
-                    for (int ch = 0; ch < channels; ++ch) sum[ch] += p[ch];
-                  }
-                }
-              }
-              if (count == 0) continue;  // stays NaN
-              if (alpha) {
-                for (int ch = 0; ch < channels - 1; ++ch) {
-                  out[ch] = alpha_sum > 0 ? sum[ch] / alpha_sum : 0.0f;
-                }
-                out[channels - 1] = alpha_sum / count;
-              } else {
-                for (int ch = 0; ch < channels; ++ch) out[ch] = sum[ch] / count;
-              }
-            }
-          }
-        }
-        clk.mip.Add(t0);
-      }
-      store_interior(k, s);
+      clk.resample.Add(t0);
     });
+  } else {
+    // The first level assembled from the finer interiors given.
+    ParentLevel first(*finer_keys, *levels.front().keys, n, channels, c_.alpha, edge_layout,
+                      c_.memory_budget, c_.temp_dir);
+    for (Scratch& s : scratch) s.child.resize(interior_floats);
+    ParallelFor(finer_keys->size(), threads, [&](std::size_t k, int w) {
+      Scratch& s = scratch[w];
+      if (!first.HasParent(k)) return;
+      const auto t0 = Clock::now();
+      finer->Read(k, s.child.data());
+      first.Add(k, (*finer_keys)[k], s.child.data(), s.edges);
+      clk.mip.Add(t0);
+    });
+    std::tie(interiors, edges) = first.Finish(scratch.front().edges);
     finer.reset();
-    // Pass 2: borders, encoding, writing.
+  }
+
+  // Level by level: each tile's interior (resampled, or assembled by the
+  // level before) box-filtered into its parent's quarter, bordered from its
+  // neighbours' edge strips, encoded and written.
+  std::unique_ptr<InteriorStore> last_interiors;
+  for (std::size_t li = 0; li < levels.size(); ++li) {
+    const LevelWork& work = levels[li];
+    const std::vector<TileKey>& keys = *work.keys;
+    const bool resampled = resampling && li == 0;
+    const bool last = li + 1 == levels.size();
+    std::optional<ParentLevel> parents;
+    if (!last) {
+      parents.emplace(keys, *levels[li + 1].keys, n, channels, c_.alpha, edge_layout,
+                      c_.memory_budget, c_.temp_dir);
+    }
+    // What Run returns: the last level's interiors (stored here only where
+    // that level is the resampled one).
+    if (last && resampled) {
+      last_interiors =
+          std::make_unique<InteriorStore>(keys.size(), interior_floats, c_.memory_budget, c_.temp_dir);
+    }
     std::vector<TileValueRange> level_ranges(keys.size());
     ParallelFor(keys.size(), threads, [&](std::size_t k, int w) {
-      if (!work.stores(k)) return;
       Scratch& s = scratch[w];
       const TileKey& key = keys[k];
+      const bool needed = work.stores(k) || last || parents->HasParent(k);
       auto t0 = Clock::now();
+      if (resampled) {
+        // A halo tile nothing needs beyond its edge strips is not resampled.
+        if (needed && (rewrite[k] || !staged_interior(key, s))) {
+          Resample(*c_.source, *c_.body, *c_.mapping, tile_grid(key), one_thread, s.interior.data());
+          clk.resample.Add(t0);
+        }
+        report(true);
+      } else if (needed) {
+        interiors->Read(k, s.interior.data());
+      }
+      if (!needed) return;
+      if (parents) {
+        t0 = Clock::now();
+        parents->Add(k, key, s.interior.data(), s.edges);
+        clk.mip.Add(t0);
+      }
+      if (last_interiors) last_interiors->Write(k, s.interior.data());
+      if (!work.stores(k)) return;
+      // The stored tile: the interior, and the border from the neighbours'
+      // edge strips.
+      t0 = Clock::now();
       std::fill(s.tile.begin(), s.tile.end(), kNaN);
-      current->Read(k, s.interior.data());
       for (int j = 0; j < n; ++j) {
         std::memcpy(&s.tile[((j + b) * static_cast<std::size_t>(size) + b) * channels],
                     &s.interior[j * static_cast<std::size_t>(n) * channels],
@@ -635,13 +781,12 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
       }
       s.neighbour_count = 0;
       TileKey last_key = key;
-      const float* last = nullptr;
-      std::size_t last_slot = 0;
+      const float* from_tile = nullptr;
       for (int j = 0; j < size; ++j) {
         const bool inner_row = j >= b && j < n + b;
         for (int i = 0; i < size; i = (inner_row && i == b - 1) ? n + b : i + 1) {
           const BorderSource src = BorderSourcePixel(key, format.layout, i, j);
-          if (!(src.source == last_key) || !last) {
+          if (!(src.source == last_key) || (i == 0 && j == 0)) {
             // The tiles this one copies from (border rows alternate
             // between the left and right ones), looked up once each.
             last_key = src.source;
@@ -650,18 +795,16 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
             if (found == s.neighbour_count) {
               Scratch::Neighbour& nb = s.neighbours[s.neighbour_count++];
               nb.key = src.source;
-              nb.slot = IndexOf(keys, src.source);
-              nb.data = nb.slot >= 0 ? edges->View(static_cast<std::size_t>(nb.slot), nb.buffer)
-                                     : nullptr;
+              const std::ptrdiff_t slot = IndexOf(keys, src.source);
+              nb.data = slot >= 0 ? edges->View(static_cast<std::size_t>(slot), nb.buffer) : nullptr;
             }
-            last = s.neighbours[found].data;
-            last_slot = static_cast<std::size_t>(std::max<std::ptrdiff_t>(0, s.neighbours[found].slot));
+            from_tile = s.neighbours[found].data;
           }
-          if (!last) continue;  // no such tile: no data
-          const float* from = edge_layout.Pixel(last, src.x, src.y);
-          if (!from) {  // not on an edge strip (BorderSourcePixel says it never is)
-            from = current->View(last_slot, s.fallback) +
-                   (src.y * static_cast<std::size_t>(n) + src.x) * channels;
+          if (!from_tile) continue;  // no such tile: no data
+          const float* from = edge_layout.Pixel(from_tile, src.x, src.y);
+          if (!from) {
+            throw std::logic_error("border pixel of " + key.ToString() +
+                                   " copies a pixel off its neighbour's edge strips");
           }
           std::memcpy(&s.tile[(j * static_cast<std::size_t>(size) + i) * channels], from,
                       sizeof(float) * channels);
@@ -669,7 +812,7 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
       }
       clk.borders.Add(t0);
       t0 = Clock::now();
-      if (!rewrite[k] && writer.Has(key)) {
+      if (!(resampled && rewrite[k]) && writer.Has(key)) {
         if (!imagery) level_ranges[k] = ElevationTileRange(format, s.tile);
         clk.encode.Add(t0);
         ++skipped;
@@ -696,12 +839,15 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
     for (std::size_t k = 0; k < keys.size(); ++k) {
       if (work.stores(k)) ranges_.emplace_back(keys[k], level_ranges[k]);
     }
-    finer = std::move(current);
-    finer_keys = &keys;
+    if (parents) {
+      std::tie(interiors, edges) = parents->Finish(scratch.front().edges);
+    } else if (!last_interiors) {
+      last_interiors = std::move(interiors);
+    }
   }
   written_ += written;
   skipped_ += skipped;
-  return finer;
+  return last_interiors;
 }
 
 double FinishPyramid(PyramidManifest& m, TileWriter& writer,

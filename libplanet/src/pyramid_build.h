@@ -96,13 +96,16 @@ struct LevelContext {
   std::function<void(const BuildProgress&)> progress;  ///< may be empty
 };
 
-/// The level loop (pyramid.h's header comment, steps 2 to 5): per level,
-/// pass 1 computes interiors (resampled at the first level, 2 x 2
-/// nodata-aware box mips of the finer level's above it; float32 tiles a
-/// resume finds complete are decoded instead of resampled), pass 2 fills
-/// the stored tiles' borders from the same level's interiors, encodes them
-/// and writes them (tiles the writer has are kept). A tile's bytes depend
-/// only on the interiors of itself and its neighbours.
+/// The level loop (pyramid.h's header comment, steps 2 to 5). A resampled
+/// first level gets every tile's edge strips first (ResamplePixels; float32
+/// tiles a resume finds complete are decoded instead); a first level above
+/// given finer interiors is assembled from them. Then, level by level, one
+/// pass takes each tile's interior (resampled whole, or assembled by the
+/// level before), box-filters it 2 x 2 (nodata-aware) into its parent's
+/// quarter of the next level, fills its border from the neighbours' edge
+/// strips, encodes it and writes it (tiles the writer has are kept; halo
+/// tiles are not stored). A tile's bytes depend only on the interiors of
+/// itself and its neighbours.
 class LevelLoop {
  public:
   /// A loop over `context`; progress counts `to_resample` tiles to

@@ -8,15 +8,19 @@
 //     pixels are at least as fine as the input's) and the tiles to make
 //     (every tile for a global input; for a regional one the tiles its
 //     extent covers, plus their ancestors);
-//  2. at the maximum level resamples each tile's N x N interior (resample.h)
-//     and keeps it as float (linear light for imagery), in memory or, past
-//     a memory budget, in a temporary file;
-//  3. at each coarser level computes interiors from the four children with
+//  2. at the maximum level resamples each tile's N x N interior (resample.h,
+//     float, linear light for imagery): first only the edge strips of every
+//     tile (ResamplePixels, the same bits as the whole interior), then each
+//     whole interior, which goes straight through steps 3 to 5 (so the
+//     deepest level's interiors are never stored);
+//  3. computes each coarser level's interiors from the four children with
 //     a 2 x 2 box filter that skips no-data (NaN only where all four are),
-//     weighting colour by alpha;
+//     weighting colour by alpha, as the children come (kept in memory or,
+//     past a memory budget, in a temporary file, with their edge strips);
 //  4. fills each tile's border by copying the neighbouring tiles' interior
-//     samples at the same level (BorderSource), across cube edges too, so
-//     that a border is bit-identical to the neighbour's interior;
+//     samples at the same level (BorderSource) from their edge strips,
+//     across cube edges too, so that a border is bit-identical to the
+//     neighbour's interior;
 //  5. encodes each tile (store.h) and writes it through a TileWriter.
 //
 // Determinism: a tile's bytes depend only on the input and the options, not
@@ -159,8 +163,9 @@ struct PyramidBuildOptions {
   int threads = 0;                           ///< worker threads; 0 = all cores
   bool force = false;                        ///< replace an existing output
   bool resume = false;                       ///< finish an interrupted build
-  /// Interiors of one level are kept in memory up to this many bytes, else
-  /// in a temporary file in the staging directory.
+  /// Interiors of one level below the deepest (and their edge strips) are
+  /// kept in memory up to this many bytes, else in a temporary file in the
+  /// staging directory.
   std::size_t memory_budget = std::size_t(256) << 20;
   std::string input_path;                    ///< for the manifest's name, size and checksum
   /// Set: build only this partition's share, into the shared staging
