@@ -25,8 +25,10 @@ static_assert(std::endian::native == std::endian::little,
 // Deflate level (libdeflate) of PNG and deflate tiles: level 1 is ~2x faster
 // than level 2 for 5% more bytes.
 constexpr int kZlibLevel = 1;
-// Zstandard level 1: ~1 ms per 258^2 float tile, 15% smaller than deflate.
-constexpr int kZstdLevel = 1;
+// Zstandard level -3 (a fast level): about half the time of level 1 per
+// 258^2 float tile for 10% more bytes (the low mantissa planes are noise
+// that level 1 spends its time on).
+constexpr int kZstdLevel = -3;
 
 // Byte planes of little-endian float32 samples (and back): exponents and
 // high mantissa bytes of terrain vary slowly, and compress to little.
