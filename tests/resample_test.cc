@@ -397,8 +397,8 @@ TEST_F(ResampleTest, InterpolatedCoordinatesStayWithinTheirErrorBound) {
 
 // The same on a global raster, for every face: the poles (where longitude
 // turns round a point), the antimeridian and both diagonals of every face.
-// Pixels whose taps wrap across the antimeridian or reach past a pole row
-// are skipped (the coordinate raster is not linear there).
+// Pixels within 2 input pixels of the antimeridian or a pole are skipped
+// (the coordinate raster is not linear there: its taps wrap).
 TEST_F(ResampleTest, InterpolatedCoordinatesStayWithinTheirErrorBoundOnEveryFace) {
   const int w = 1440, h = 720;
   std::unique_ptr<RasterSource> sources[2];
@@ -433,7 +433,11 @@ TEST_F(ResampleTest, InterpolatedCoordinatesStayWithinTheirErrorBoundOnEveryFace
           const std::vector<float> a = Resample(*sources[axis], wgs84, m, grid, approx);
           const std::vector<float>& e = axis == 0 ? ex : ey;
           for (std::size_t k = 0; k < a.size(); ++k) {
-            if (!(ex[k] > 1.5 && ex[k] < w - 1.5 && ey[k] > 1.5 && ey[k] < h - 1.5)) continue;
+            // Where the pixel lies in the raster, by the exact chain.
+            const int i = static_cast<int>(k % grid.width), j = static_cast<int>(k / grid.width);
+            const LatLon ll = PixelLatLon(wgs84, m, grid, i, j);
+            const double x = (ll.lon + 180) / 0.25, y = (90 - ll.lat) / 0.25;
+            if (!(x > 2 && x < w - 2 && y > 2 && y < h - 2)) continue;
             worst = std::max(worst, double(std::fabs(a[k] - e[k])));
           }
         }

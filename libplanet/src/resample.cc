@@ -143,9 +143,10 @@ inline double Unwrap(double period, double from, double x) {
   return x;
 }
 
-// Longest run of pixels interpolated between exact points (cells are this
-// wide; rows also use it).
+// Longest run of pixels interpolated between exact points along a row.
 constexpr int kSpan = 64;
+// Widest coordinate cell, lattice columns (cells are as tall as a chunk).
+constexpr int kCellColumns = 128;
 
 // Fills xs[0..n), ys[0..n) with the raster pixel coordinates of the image
 // points (s0 + i ds, t), i in [0, n). The exact chain runs at both ends and
@@ -256,7 +257,7 @@ void PixelCoordinateRow(const PixelChain& chain, Face face, double s0, double ds
 // column k is the centre of grid column k - 1 (k in [0, width + 1], one
 // beyond the grid on either side), lattice row r that of grid row r.
 //
-// Plan(r0, r1) covers rows r0..r1 with cells, at most kSpan lattice columns
+// Plan(r0, r1) covers rows r0..r1 with cells, at most kCellColumns lattice columns
 // wide, that never straddle the face's edges, middle lines or diagonals (the
 // places where the coordinates have kinks; see PixelCoordinateRow). In a
 // cell, coordinates follow the biquadratic through the exact chain at its
@@ -267,7 +268,7 @@ void PixelCoordinateRow(const PixelChain& chain, Face face, double s0, double ds
 // edge (tile borders) goes row by row at once; one crossing a diagonal
 // splits (without checking) down to that size, so that only a strip of small
 // cells along the diagonal goes row by row. So the exact chain runs about 25
-// times per cell (64 x 65 pixels for a chunk of 64 rows), not 4 times per 64
+// times per cell (128 x 129 pixels for a chunk of 128 rows), not 4 times per 64
 // pixels of every row.
 class LatticeCoordinates {
  public:
@@ -349,12 +350,12 @@ class LatticeCoordinates {
     chain_.ImageToPixel(grid_.face, S(k), T(r), x, y);
   }
 
-  // Segment ends over [lo, hi]: every kSpan (columns only) and both sides of
+  // Segment ends over [lo, hi]: every kCellColumns (columns only) and both sides of
   // the lines 0, 1/2 and 1 in s (columns) or t (rows).
   std::vector<int> Breaks(int lo, int hi, bool rows) const {
     std::vector<int> b = {lo, hi};
     if (!rows) {
-      for (int k = lo + kSpan; k < hi; k += kSpan) b.push_back(k);
+      for (int k = lo + kCellColumns; k < hi; k += kCellColumns) b.push_back(k);
     }
     for (double line : {0.0, 0.5, 1.0}) {
       // Fractional index of the line.
@@ -848,7 +849,7 @@ class Sampler {
   const unsigned char* base_ = nullptr;
 };
 
-constexpr int kChunkRows = 64;
+constexpr int kChunkRows = 128;
 // Rows ResampleRows hands to its sink at a time (a chunk in two bands, so
 // that the workers' buffers stay small).
 constexpr int kSinkRows = 32;

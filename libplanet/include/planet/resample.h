@@ -5,8 +5,8 @@
 // tile borders) -> Mapping::Inverse -> standard (u, v) -> direction -> Body
 // -> geodetic (lat, lon) -> raster pixel coordinates -> a filtered value.
 //
-// Coordinates. Output rows are worked in chunks of 64; a chunk's pixel
-// centres are covered by cells at most 64 columns wide that never straddle
+// Coordinates. Output rows are worked in chunks of 128; a chunk's pixel
+// centres are covered by cells at most 128 columns wide that never straddle
 // the face's edges, middle lines or diagonals (where the coordinates have
 // kinks: QSC's, Everitt's |w|). In a cell, input coordinates follow the
 // biquadratic through the exact chain at its corners, edge midpoints and
@@ -21,7 +21,7 @@
 // half alike, down to runs of 4 computed exactly (near the poles, ...).
 // Cells past a face edge (tile borders) go row by row at once; cells crossing
 // a diagonal split until only a strip of small cells along it goes row by
-// row. So the exact chain runs about 25 times per 64 x 65 pixels.
+// row. So the exact chain runs about 25 times per 128 x 129 pixels.
 //
 // Filtering. Where an output pixel covers less than 1.5 input pixels along
 // both of its axes, the value is the chosen point filter at the pixel centre.
