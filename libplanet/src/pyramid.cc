@@ -591,6 +591,27 @@ void WriteSharedFile(const fs::path& path, const std::string& text) {
   }
 }
 
+LevelContext BuildLevelContext(const RasterSource& source, const Body& body,
+                               const Mapping& mapping, const PyramidBuildOptions& o,
+                               const BuildSetup& setup, TileWriter& writer,
+                               const fs::path& temp_dir) {
+  LevelContext context;
+  context.source = &source;
+  context.body = &body;
+  context.mapping = &mapping;
+  context.resample = o.resample;
+  context.format = setup.format;
+  context.channels = setup.channels;
+  context.alpha = setup.alpha;
+  context.srgb = setup.manifest.srgb;
+  context.writer = &writer;
+  context.threads = WorkerThreads(o.threads);
+  context.memory_budget = o.memory_budget;
+  context.temp_dir = temp_dir;
+  context.progress = o.progress;
+  return context;
+}
+
 struct LevelLoop::Clocks {
   PhaseClock resample, mip, borders, encode, write;
 };
@@ -966,21 +987,9 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   }
   auto writer = TileWriter::Create(o.store, setup.format, staging.string(), o.resume);
 
-  detail::LevelContext context;
-  context.source = &source;
-  context.body = &body;
-  context.mapping = &mapping;
-  context.resample = o.resample;
-  context.format = setup.format;
-  context.channels = setup.channels;
-  context.alpha = setup.alpha;
-  context.srgb = m.srgb;
-  context.writer = writer.get();
-  context.threads = detail::WorkerThreads(o.threads);
-  context.memory_budget = o.memory_budget;
-  context.temp_dir = staging;
-  context.progress = o.progress;
-  detail::LevelLoop loop(std::move(context), tiles[max_level].size(), m.total_tiles());
+  detail::LevelLoop loop(
+      detail::BuildLevelContext(source, body, mapping, o, setup, *writer, staging),
+      tiles[max_level].size(), m.total_tiles());
   std::vector<detail::LevelWork> levels;
   for (int level = max_level; level >= 0; --level) levels.push_back({level, &tiles[level], {}});
   try {

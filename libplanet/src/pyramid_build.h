@@ -96,6 +96,14 @@ struct LevelContext {
   std::function<void(const BuildProgress&)> progress;  ///< may be empty
 };
 
+/// The level loop's context for building `setup` from `source` with the
+/// options `o` (single build and partitions alike): tiles go to `writer`,
+/// interiors past `o.memory_budget` to a temporary file in `temp_dir`.
+LevelContext BuildLevelContext(const RasterSource& source, const Body& body,
+                               const Mapping& mapping, const PyramidBuildOptions& o,
+                               const BuildSetup& setup, TileWriter& writer,
+                               const std::filesystem::path& temp_dir);
+
 /// The level loop (pyramid.h's header comment, steps 2 to 5). A resampled
 /// first level gets every tile's edge strips first (ResamplePixels; float32
 /// tiles a resume finds complete are decoded instead); a first level above

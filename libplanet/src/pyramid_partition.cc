@@ -551,21 +551,8 @@ BuildResult BuildPartition(const RasterSource& source, const Body& body, const M
   const bool archive = o.store == StoreFormat::kArchive;
   auto writer = archive ? TileWriter::Create(o.store, setup.format, dir.string(), true)
                         : TileWriter::Create(o.store, setup.format, staging.string(), false);
-  LevelContext context;
-  context.source = &source;
-  context.body = &body;
-  context.mapping = &mapping;
-  context.resample = o.resample;
-  context.format = setup.format;
-  context.channels = setup.channels;
-  context.alpha = setup.alpha;
-  context.srgb = m.srgb;
-  context.writer = writer.get();
-  context.threads = WorkerThreads(o.threads);
-  context.memory_budget = o.memory_budget;
-  context.temp_dir = dir;
-  context.progress = o.progress;
-  LevelLoop loop(std::move(context), levels.empty() ? 0 : levels.front().keys->size(), own_total);
+  LevelLoop loop(BuildLevelContext(source, body, mapping, o, setup, *writer, dir),
+                 levels.empty() ? 0 : levels.front().keys->size(), own_total);
   const std::unique_ptr<InteriorStore> unit_interiors = loop.Run(levels, nullptr, nullptr);
   writer.reset();
 

@@ -487,6 +487,7 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   }
   if (spec.format == "tiff") {
     impl.mapped = MappedPixels::Map(path, spec, source->block_size_);
+    if (impl.mapped) impl.budget = std::min(impl.budget, kMappedCacheBytes);
     if (impl.mapped && !impl.mapped->tiled()) {
       impl.bands.resize((spec.height + source->block_size_ - 1) / source->block_size_);
     }
