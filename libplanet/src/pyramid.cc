@@ -284,7 +284,7 @@ InteriorStore::InteriorStore(std::size_t count, std::size_t floats, std::size_t 
     : floats_(floats) {
   const std::size_t bytes = count * floats * sizeof(float);
   if (bytes <= budget) {
-    memory_.assign(count * floats, kNaN);
+    memory_.reset(new float[count * floats]);
     return;
   }
   const std::string path = (dir / ("interiors.tmp-" + std::to_string(getpid()))).string();
@@ -299,7 +299,7 @@ InteriorStore::~InteriorStore() {
 
 void InteriorStore::Write(std::size_t slot, const float* data) {
   if (fd_ < 0) {
-    std::memcpy(memory_.data() + slot * floats_, data, floats_ * sizeof(float));
+    std::memcpy(memory_.get() + slot * floats_, data, floats_ * sizeof(float));
     return;
   }
   const std::size_t n = floats_ * sizeof(float);
@@ -312,7 +312,7 @@ void InteriorStore::Write(std::size_t slot, const float* data) {
 }
 
 const float* InteriorStore::View(std::size_t slot, std::vector<float>& buffer) const {
-  if (fd_ < 0) return memory_.data() + slot * floats_;
+  if (fd_ < 0) return memory_.get() + slot * floats_;
   buffer.resize(floats_);
   Read(slot, buffer.data());
   return buffer.data();
@@ -320,7 +320,7 @@ const float* InteriorStore::View(std::size_t slot, std::vector<float>& buffer) c
 
 void InteriorStore::Read(std::size_t slot, float* data) const {
   if (fd_ < 0) {
-    std::memcpy(data, memory_.data() + slot * floats_, floats_ * sizeof(float));
+    std::memcpy(data, memory_.get() + slot * floats_, floats_ * sizeof(float));
     return;
   }
   const std::size_t n = floats_ * sizeof(float);

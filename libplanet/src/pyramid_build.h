@@ -43,7 +43,8 @@ BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapp
 /// The interiors of one level: `count` slots of `floats` each, in memory or,
 /// past the budget, in an unlinked temporary file in `dir` (so that nothing
 /// is left behind however the process ends). Write and Read of distinct
-/// slots may run on many threads.
+/// slots may run on many threads. A slot holds what was last written to it
+/// (unspecified before the first Write).
 class InteriorStore {
  public:
   InteriorStore(std::size_t count, std::size_t floats, std::size_t budget,
@@ -63,7 +64,7 @@ class InteriorStore {
 
  private:
   std::size_t floats_;
-  std::vector<float> memory_;
+  std::unique_ptr<float[]> memory_;  // uninitialised: first touched by Write, on the workers
   int fd_ = -1;
 };
 
