@@ -43,7 +43,8 @@ BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapp
 /// The interiors of one level: `count` slots of `floats` each, in memory or,
 /// past the budget, in an unlinked temporary file in `dir` (so that nothing
 /// is left behind however the process ends). Write and Read of distinct
-/// slots may run on many threads.
+/// slots may run on many threads. A slot holds what was last written to it
+/// (unspecified before the first Write).
 class InteriorStore {
  public:
   InteriorStore(std::size_t count, std::size_t floats, std::size_t budget,
@@ -63,7 +64,7 @@ class InteriorStore {
 
  private:
   std::size_t floats_;
-  std::vector<float> memory_;
+  std::unique_ptr<float[]> memory_;  // uninitialised: first touched by Write, on the workers
   int fd_ = -1;
 };
 
@@ -96,13 +97,24 @@ struct LevelContext {
   std::function<void(const BuildProgress&)> progress;  ///< may be empty
 };
 
-/// The level loop (pyramid.h's header comment, steps 2 to 5): per level,
-/// pass 1 computes interiors (resampled at the first level, 2 x 2
-/// nodata-aware box mips of the finer level's above it; float32 tiles a
-/// resume finds complete are decoded instead of resampled), pass 2 fills
-/// the stored tiles' borders from the same level's interiors, encodes them
-/// and writes them (tiles the writer has are kept). A tile's bytes depend
-/// only on the interiors of itself and its neighbours.
+/// The level loop's context for building `setup` from `source` with the
+/// options `o` (single build and partitions alike): tiles go to `writer`,
+/// interiors past `o.memory_budget` to a temporary file in `temp_dir`.
+LevelContext BuildLevelContext(const RasterSource& source, const Body& body,
+                               const Mapping& mapping, const PyramidBuildOptions& o,
+                               const BuildSetup& setup, TileWriter& writer,
+                               const std::filesystem::path& temp_dir);
+
+/// The level loop (pyramid.h's header comment, steps 2 to 5). A resampled
+/// first level gets every tile's edge strips first (ResamplePixels; float32
+/// tiles a resume finds complete are decoded instead); a first level above
+/// given finer interiors is assembled from them. Then, level by level, one
+/// pass takes each tile's interior (resampled whole, or assembled by the
+/// level before), box-filters it 2 x 2 (nodata-aware) into its parent's
+/// quarter of the next level, fills its border from the neighbours' edge
+/// strips, encodes it and writes it (tiles the writer has are kept; halo
+/// tiles are not stored). A tile's bytes depend only on the interiors of
+/// itself and its neighbours.
 class LevelLoop {
  public:
   /// A loop over `context`; progress counts `to_resample` tiles to

@@ -5,8 +5,8 @@
 // tile borders) -> Mapping::Inverse -> standard (u, v) -> direction -> Body
 // -> geodetic (lat, lon) -> raster pixel coordinates -> a filtered value.
 //
-// Coordinates. Output rows are worked in chunks of 64; a chunk's pixel
-// centres are covered by cells at most 64 columns wide that never straddle
+// Coordinates. Output rows are worked in chunks of 128; a chunk's pixel
+// centres are covered by cells at most 128 columns wide that never straddle
 // the face's edges, middle lines or diagonals (where the coordinates have
 // kinks: QSC's, Everitt's |w|). In a cell, input coordinates follow the
 // biquadratic through the exact chain at its corners, edge midpoints and
@@ -21,7 +21,7 @@
 // half alike, down to runs of 4 computed exactly (near the poles, ...).
 // Cells past a face edge (tile borders) go row by row at once; cells crossing
 // a diagonal split until only a strip of small cells along it goes row by
-// row. So the exact chain runs about 25 times per 64 x 65 pixels.
+// row. So the exact chain runs about 25 times per 128 x 129 pixels.
 //
 // Filtering. Where an output pixel covers less than 1.5 input pixels along
 // both of its axes, the value is the chosen point filter at the pixel centre.
@@ -46,6 +46,7 @@
 
 #include <functional>
 #include <optional>
+#include <span>
 #include <string_view>
 #include <vector>
 
@@ -111,6 +112,20 @@ using ResampleSink = std::function<void(int row0, int row1, const float* values)
 /// Resample gives.
 void ResampleRows(const RasterSource& source, const Body& body, const Mapping& mapping,
                   const FaceGrid& grid, const ResampleOptions& options, const ResampleSink& sink);
+
+/// A rectangle of grid pixels: columns [x0, x1), rows [y0, y1).
+struct PixelRect {
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;
+};
+
+/// Resample for the grid pixels inside `rects` only: each gets exactly the
+/// value (the same bits) Resample of the whole grid gives it, into `out`
+/// laid out as Resample's (other pixels are left as they are). Costs about
+/// the share of the grid the rectangles cover, plus the coordinate cells
+/// they touch: for a pyramid tile's edge strips, ahead of its interior.
+void ResamplePixels(const RasterSource& source, const Body& body, const Mapping& mapping,
+                    const FaceGrid& grid, const ResampleOptions& options,
+                    std::span<const PixelRect> rects, float* out);
 
 /// Convenience: the result as a vector.
 std::vector<float> Resample(const RasterSource& source, const Body& body,
