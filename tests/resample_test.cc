@@ -10,6 +10,7 @@
 #include <random>
 
 #include "planet/image_io.h"
+#include "planet/tile.h"
 #include "temp_dir.h"
 #include "test_geotiff.h"
 
@@ -396,8 +397,8 @@ TEST_F(ResampleTest, InterpolatedCoordinatesStayWithinTheirErrorBound) {
 
 // The same on a global raster, for every face: the poles (where longitude
 // turns round a point), the antimeridian and both diagonals of every face.
-// Pixels whose taps wrap across the antimeridian or reach past a pole row
-// are skipped (the coordinate raster is not linear there).
+// Pixels within 2 input pixels of the antimeridian or a pole are skipped
+// (the coordinate raster is not linear there: its taps wrap).
 TEST_F(ResampleTest, InterpolatedCoordinatesStayWithinTheirErrorBoundOnEveryFace) {
   const int w = 1440, h = 720;
   std::unique_ptr<RasterSource> sources[2];
@@ -432,7 +433,11 @@ TEST_F(ResampleTest, InterpolatedCoordinatesStayWithinTheirErrorBoundOnEveryFace
           const std::vector<float> a = Resample(*sources[axis], wgs84, m, grid, approx);
           const std::vector<float>& e = axis == 0 ? ex : ey;
           for (std::size_t k = 0; k < a.size(); ++k) {
-            if (!(ex[k] > 1.5 && ex[k] < w - 1.5 && ey[k] > 1.5 && ey[k] < h - 1.5)) continue;
+            // Where the pixel lies in the raster, by the exact chain.
+            const int i = static_cast<int>(k % grid.width), j = static_cast<int>(k / grid.width);
+            const LatLon ll = PixelLatLon(wgs84, m, grid, i, j);
+            const double x = (ll.lon + 180) / 0.25, y = (90 - ll.lat) / 0.25;
+            if (!(x > 2 && x < w - 2 && y > 2 && y < h - 2)) continue;
             worst = std::max(worst, double(std::fabs(a[k] - e[k])));
           }
         }
@@ -465,6 +470,53 @@ TEST_F(ResampleTest, RowsGoToTheSinkOnceWithResamplesValues) {
   });
   for (int j = 0; j < grid.height; ++j) EXPECT_EQ(seen[j], 1) << j;
   EXPECT_EQ(0, std::memcmp(got.data(), want.data(), want.size() * sizeof(float)));
+}
+
+// ResamplePixels gives the pixels of its rectangles the very bits Resample
+// of the whole grid gives them (pyramid borders copy them bit for bit), and
+// leaves the others alone.
+TEST_F(ResampleTest, PixelsOfRectanglesAreThoseOfTheWholeGrid) {
+  auto elevation = RasterSource::Open(PLANET_DATA_DIR "/etopo5.tif");
+  RasterOpenOptions imagery_options;
+  imagery_options.extent = Extent{};
+  auto imagery = RasterSource::Open(PLANET_DATA_DIR "/marble_bluemarble.jpg", imagery_options);
+  const Body wgs84;
+  for (const RasterSource* source : {elevation.get(), imagery.get()}) {
+    const int nc = source->spec().channels;
+    for (MappingMethod method : {MappingMethod::kQsc, MappingMethod::kAlgebraic}) {
+      const Mapping m(method);
+      for (const TileKey& key : {TileKey(4, 2, 1, 2), TileKey(0, 1, 0, 0), TileKey(1, 3, 7, 3)}) {
+        const int n = 160;
+        const double step = 1.0 / (n * key.tiles_per_side());
+        const FaceGrid grid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
+        ResampleOptions o;
+        o.threads = 1;
+        const std::vector<float> whole = Resample(*source, wgs84, m, grid, o);
+        const PixelRect rects[] = {{0, 0, n, 2}, {0, n - 2, n, n}, {0, 0, 2, n}, {n - 2, 0, n, n},
+                                   {70, 90, 75, 93}};
+        std::vector<float> part(whole.size(), -7.0f);
+        ResamplePixels(*source, wgs84, m, grid, o, rects, part.data());
+        int inside = 0;
+        for (int j = 0; j < n; ++j) {
+          for (int i = 0; i < n; ++i) {
+            bool in = false;
+            for (const PixelRect& r : rects) in = in || (i >= r.x0 && i < r.x1 && j >= r.y0 && j < r.y1);
+            const std::size_t k = (static_cast<std::size_t>(j) * n + i) * nc;
+            for (int c = 0; c < nc; ++c) {
+              if (in) {
+                ASSERT_EQ(0, std::memcmp(&part[k + c], &whole[k + c], sizeof(float)))
+                    << key.ToString() << " " << i << "," << j;
+              } else {
+                ASSERT_EQ(part[k + c], -7.0f) << i << "," << j;
+              }
+            }
+            inside += in;
+          }
+        }
+        EXPECT_EQ(inside, 4 * 2 * n - 4 * 2 * 2 + 5 * 3);  // four 2-pixel strips and the small one
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -281,6 +281,27 @@ TEST_F(ServiceTest, MethodsTraversalAndLengths) {
   EXPECT_EQ(Get(long_target).status, 414);
 }
 
+// Regression (fuzz_tile_service): an error message echoing request text that
+// is not UTF-8 made the JSON writer throw out of Handle, and `GET /%ff`
+// killed the server (std::terminate). Invalid bytes become U+FFFD.
+TEST_F(ServiceTest, RequestTextThatIsNotUtf8GetsItsErrorNotACrash) {
+  const Response endpoint = Get("/%ff");
+  EXPECT_EQ(endpoint.status, 404);
+  EXPECT_EQ(ErrorOf(endpoint), "no such endpoint '/\xef\xbf\xbd' (see /)");
+  Request r;
+  r.method = "OPTION\x91\x91S";
+  r.target = "/tiles/0/0/0/0";
+  const Response method = service_->Handle(r);
+  EXPECT_EQ(method.status, 405);
+  EXPECT_TRUE(json::accept(method.text)) << method.text;
+  r.method = "GET";
+  r.target = "/metadata";
+  r.host = "\xfe\xff:80";
+  const Response meta = service_->Handle(r);
+  EXPECT_EQ(meta.status, 200);
+  EXPECT_TRUE(json::accept(meta.text));
+}
+
 TEST_F(ServiceTest, MetadataIsTheManifestWithATileTemplate) {
   const Response r = Get("/metadata");
   ASSERT_EQ(r.status, 200);

@@ -266,7 +266,7 @@ std::vector<std::size_t> MosaicTileIndex::InputsOf(const TileKey& tile) const {
 namespace {
 
 // Pixels [i0, i1) x [j0, j1) of a grid.
-struct PixelRect {
+struct GridRect {
   int i0, i1, j0, j1;
 };
 
@@ -276,9 +276,9 @@ struct PixelRect {
 // pixel between test points is missed) and an input pixel (its filter's
 // reach); the rectangle of the test points inside, grown by 8 pixels. The
 // whole grid for a global input; empty when no test point is inside.
-PixelRect InputRect(const MosaicInputInfo& info, const Body& body, const Mapping& mapping,
+GridRect InputRect(const MosaicInputInfo& info, const Body& body, const Mapping& mapping,
                     const FaceGrid& grid) {
-  const PixelRect all{0, grid.width, 0, grid.height};
+  const GridRect all{0, grid.width, 0, grid.height};
   if (info.global) return all;
   constexpr int kStride = 8;
   auto points = [](int n) {
@@ -330,8 +330,8 @@ PixelRect InputRect(const MosaicInputInfo& info, const Body& body, const Mapping
       j1 = std::max(j1, ys[b] + 1);
     }
   }
-  if (i0 >= i1) return PixelRect{0, 0, 0, 0};
-  return PixelRect{std::max(0, i0 - kStride), std::min(grid.width, i1 + kStride),
+  if (i0 >= i1) return GridRect{0, 0, 0, 0};
+  return GridRect{std::max(0, i0 - kStride), std::min(grid.width, i1 + kStride),
                    std::max(0, j0 - kStride), std::min(grid.height, j1 + kStride)};
 }
 
@@ -339,86 +339,110 @@ PixelRect InputRect(const MosaicInputInfo& info, const Body& body, const Mapping
 
 void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inputs,
                     const Body& body, const Mapping& mapping, const FaceGrid& grid,
-                    const ResampleOptions& options, float* out) {
+                    const ResampleOptions& options, float* out, std::span<const PixelRect> rects) {
   const int channels = mosaic.channels();
   const std::size_t pixels = static_cast<std::size_t>(grid.width) * grid.height;
-  const std::size_t floats = pixels * channels;
+  // The pixels wanted: `rects`, or all.
+  const PixelRect whole{0, 0, grid.width, grid.height};
+  const std::span<const PixelRect> wanted = rects.empty() ? std::span<const PixelRect>(&whole, 1) : rects;
+  auto for_wanted = [&](auto&& f) {
+    for (const PixelRect& r : wanted) {
+      for (int j = std::max(0, r.y0); j < std::min(grid.height, r.y1); ++j) {
+        for (int i = std::max(0, r.x0); i < std::min(grid.width, r.x1); ++i) f(i, j);
+      }
+    }
+  };
   if (inputs.empty()) {
-    std::fill(out, out + floats, kNaN);
+    for_wanted([&](int i, int j) {
+      std::fill_n(out + (static_cast<std::size_t>(j) * grid.width + i) * channels, channels, kNaN);
+    });
     return;
   }
   // Per-thread scratch, reused (first touches of fresh memory are slow).
   thread_local std::vector<float> values, covered, coverage, undulation;
-  // Converts values on `g` (a part of `grid`) of `input` to the output datum.
-  auto shift = [&](std::size_t input, const FaceGrid& g, float* v) {
+  // Converts the values of `input` at pixels `part` of the grid to the
+  // output datum.
+  auto shift = [&](std::size_t input, std::span<const PixelRect> part, float* v) {
     const int sign = mosaic.vertical_shift(input);
     if (sign == 0) return;
     ResampleOptions go = options;
     go.filter = ResampleFilter::kBilinear;
-    const std::size_t n = static_cast<std::size_t>(g.width) * g.height;
-    undulation.resize(n);
-    Resample(mosaic.geoid()->source(), body, mapping, g, go, undulation.data());
-    for (std::size_t p = 0; p < n; ++p) v[p] += static_cast<float>(sign) * undulation[p];
-  };
-  // Each input in turn fills what those before leave uncovered: a pixel
-  // covered c so far takes min(its coverage, 1 - c) of the next input's
-  // value (exact for inputs that abut, whose footprints' valid samples do not
-  // overlap, and for inputs that overlap wholly, where the first wins). An
-  // input is resampled over the part of the rectangle still uncovered that
-  // its extent can reach (InputRect) only.
-  constexpr float kFull = 1 - 1e-6f;
-  if (inputs.size() == 1) {
-    const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[0]);
-    Resample(*source, body, mapping, grid, options, out);
-    shift(inputs[0], grid, out);
-    return;
-  }
-  std::fill(out, out + floats, kNaN);
-  covered.assign(pixels, 0.0f);
-  int ui0 = 0, ui1 = grid.width, uj0 = 0, uj1 = grid.height;  // still uncovered
-  for (std::size_t k = 0; k < inputs.size(); ++k) {
-    if (k > 0) {
-      ui0 = grid.width, ui1 = 0, uj0 = grid.height, uj1 = 0;
-      for (int j = 0; j < grid.height; ++j) {
-        const float* row = covered.data() + static_cast<std::size_t>(j) * grid.width;
-        for (int i = 0; i < grid.width; ++i) {
-          if (row[i] >= kFull) continue;
-          ui0 = std::min(ui0, i);
-          ui1 = std::max(ui1, i + 1);
-          uj0 = std::min(uj0, j);
-          uj1 = j + 1;
+    undulation.resize(pixels);
+    ResamplePixels(mosaic.geoid()->source(), body, mapping, grid, go, part, undulation.data());
+    for (const PixelRect& r : part) {
+      for (int j = r.y0; j < r.y1; ++j) {
+        for (int i = r.x0; i < r.x1; ++i) {
+          const std::size_t p = static_cast<std::size_t>(j) * grid.width + i;
+          v[p] += static_cast<float>(sign) * undulation[p];
         }
       }
-      if (ui0 >= ui1) break;  // all covered
     }
-    const PixelRect reach = InputRect(mosaic.info(inputs[k]), body, mapping, grid);
-    const int i0 = std::max(ui0, reach.i0), i1 = std::min(ui1, reach.i1);
-    const int j0 = std::max(uj0, reach.j0), j1 = std::min(uj1, reach.j1);
-    if (i0 >= i1 || j0 >= j1) continue;
-    const FaceGrid part{grid.face, grid.s0 + i0 * grid.step, grid.t0 + j0 * grid.step, grid.step,
-                        i1 - i0, j1 - j0};
-    const std::size_t part_pixels = static_cast<std::size_t>(part.width) * part.height;
-    const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[k]);
-    values.resize(part_pixels * channels);
-    coverage.resize(part_pixels);
-    ResampleCoverage(*source, body, mapping, part, options, values.data(), coverage.data());
-    shift(inputs[k], part, values.data());
-    for (int j = 0; j < part.height; ++j) {
-      for (int i = 0; i < part.width; ++i) {
-        const std::size_t q = static_cast<std::size_t>(j) * part.width + i;
-        const std::size_t p = static_cast<std::size_t>(j + j0) * grid.width + i + i0;
-        const float have = covered[p];
-        if (have >= kFull) continue;
-        const float take = std::min(coverage[q], 1 - have);
-        if (!(take > 0)) continue;
-        float* o = out + p * channels;
-        const float* v = values.data() + q * channels;
-        if (have > 0) {
-          for (int c = 0; c < channels; ++c) o[c] = (o[c] * have + v[c] * take) / (have + take);
-        } else {
-          std::copy(v, v + channels, o);
+  };
+  if (inputs.size() == 1) {
+    const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[0]);
+    if (rects.empty()) {
+      Resample(*source, body, mapping, grid, options, out);
+    } else {
+      ResamplePixels(*source, body, mapping, grid, options, rects, out);
+    }
+    shift(inputs[0], wanted, out);
+    return;
+  }
+  // Each input in turn fills what those before leave uncovered: a pixel
+  // covered c so far takes min(its coverage, 1 - c) of the next input's
+  // value (exact for inputs that abut, whose footprints' valid samples do
+  // not overlap, and for inputs that overlap wholly, where the first wins).
+  // Each input's values are those of the whole grid (ResamplePixels), at
+  // the pixels wanted, still uncovered and within its extent's reach
+  // (InputRect) only: a pixel's value does not depend on which others are
+  // computed.
+  constexpr float kFull = 1 - 1e-6f;
+  for_wanted([&](int i, int j) {
+    std::fill_n(out + (static_cast<std::size_t>(j) * grid.width + i) * channels, channels, kNaN);
+  });
+  covered.assign(pixels, 0.0f);
+  values.resize(pixels * channels);
+  coverage.resize(pixels);
+  std::vector<PixelRect> part;
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    const GridRect reach = InputRect(mosaic.info(inputs[k]), body, mapping, grid);
+    part.clear();
+    for (const PixelRect& r : wanted) {
+      // The rectangle of this one's pixels still uncovered, within reach.
+      int x0 = grid.width, x1 = 0, y0 = grid.height, y1 = 0;
+      for (int j = std::max({0, r.y0, reach.j0}); j < std::min({grid.height, r.y1, reach.j1}); ++j) {
+        const float* row = covered.data() + static_cast<std::size_t>(j) * grid.width;
+        for (int i = std::max({0, r.x0, reach.i0}); i < std::min({grid.width, r.x1, reach.i1}); ++i) {
+          if (row[i] >= kFull) continue;
+          x0 = std::min(x0, i);
+          x1 = std::max(x1, i + 1);
+          y0 = std::min(y0, j);
+          y1 = j + 1;
         }
-        covered[p] = have + take;
+      }
+      if (x0 < x1) part.push_back({x0, y0, x1, y1});
+    }
+    if (part.empty()) continue;
+    const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[k]);
+    ResampleCoverage(*source, body, mapping, grid, options, values.data(), coverage.data(), part);
+    shift(inputs[k], part, values.data());
+    for (const PixelRect& r : part) {
+      for (int j = r.y0; j < r.y1; ++j) {
+        for (int i = r.x0; i < r.x1; ++i) {
+          const std::size_t p = static_cast<std::size_t>(j) * grid.width + i;
+          const float have = covered[p];
+          if (have >= kFull) continue;
+          const float take = std::min(coverage[p], 1 - have);
+          if (!(take > 0)) continue;
+          float* o = out + p * channels;
+          const float* v = values.data() + p * channels;
+          if (have > 0) {
+            for (int c = 0; c < channels; ++c) o[c] = (o[c] * have + v[c] * take) / (have + take);
+          } else {
+            std::copy(v, v + channels, o);
+          }
+          covered[p] = have + take;
+        }
       }
     }
   }

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -33,8 +34,10 @@ struct BuildSetup {
   PyramidManifest manifest;                   ///< all but the value range
   bool chosen_level = false;                  ///< L chosen by ChooseMaxLevel
   /// Set: what resamples a deepest-level tile's interior (a mosaic's)
-  /// instead of Resample of the source.
-  std::function<void(const TileKey&, const FaceGrid&, float*)> resample_tile;
+  /// instead of Resample of the source: the pixels of `rects` (all when
+  /// empty) of the tile's grid, each with the value the whole tile gives it.
+  std::function<void(const TileKey&, const FaceGrid&, std::span<const PixelRect>, float*)>
+      resample_tile;
 };
 
 /// The CRC-32 (8 hex digits) and size of the file at `path`. Throws
@@ -57,7 +60,8 @@ BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapp
 /// The interiors of one level: `count` slots of `floats` each, in memory or,
 /// past the budget, in an unlinked temporary file in `dir` (so that nothing
 /// is left behind however the process ends). Write and Read of distinct
-/// slots may run on many threads.
+/// slots may run on many threads. A slot holds what was last written to it
+/// (unspecified before the first Write).
 class InteriorStore {
  public:
   InteriorStore(std::size_t count, std::size_t floats, std::size_t budget,
@@ -77,7 +81,7 @@ class InteriorStore {
 
  private:
   std::size_t floats_;
-  std::vector<float> memory_;
+  std::unique_ptr<float[]> memory_;  // uninitialised: first touched by Write, on the workers
   int fd_ = -1;
 };
 
@@ -108,20 +112,34 @@ struct LevelContext {
   std::size_t memory_budget = 0;         ///< per level, bytes (InteriorStore)
   std::filesystem::path temp_dir;        ///< for interiors past the budget
   std::function<void(const BuildProgress&)> progress;  ///< may be empty
-  /// Set: resamples a deepest-level interior instead of Resample(source).
-  std::function<void(const TileKey&, const FaceGrid&, float*)> resample_tile;
+  /// Set: resamples deepest-level pixels instead of Resample(source) (see
+  /// BuildSetup::resample_tile).
+  std::function<void(const TileKey&, const FaceGrid&, std::span<const PixelRect>, float*)>
+      resample_tile;
   /// Set: gives the interior of a tile that is known already (true) instead
-  /// of resampling or mipping it (false: compute it).
+  /// of resampling or assembling it (false: compute it). `add` uses it for
+  /// the tiles its new inputs leave unchanged.
   std::function<bool(const TileKey&, float*)> known_interior;
 };
 
-/// The level loop (pyramid.h's header comment, steps 2 to 5): per level,
-/// pass 1 computes interiors (resampled at the first level, 2 x 2
-/// nodata-aware box mips of the finer level's above it; float32 tiles a
-/// resume finds complete are decoded instead of resampled), pass 2 fills
-/// the stored tiles' borders from the same level's interiors, encodes them
-/// and writes them (tiles the writer has are kept). A tile's bytes depend
-/// only on the interiors of itself and its neighbours.
+/// The level loop's context for building `setup` from `source` with the
+/// options `o` (single build and partitions alike): tiles go to `writer`,
+/// interiors past `o.memory_budget` to a temporary file in `temp_dir`.
+LevelContext BuildLevelContext(const RasterSource* source, const Body& body,
+                               const Mapping& mapping, const PyramidBuildOptions& o,
+                               const BuildSetup& setup, TileWriter& writer,
+                               const std::filesystem::path& temp_dir);
+
+/// The level loop (pyramid.h's header comment, steps 2 to 5). A resampled
+/// first level gets every tile's edge strips first (ResamplePixels; float32
+/// tiles a resume finds complete are decoded instead); a first level above
+/// given finer interiors is assembled from them. Then, level by level, one
+/// pass takes each tile's interior (resampled whole, or assembled by the
+/// level before), box-filters it 2 x 2 (nodata-aware) into its parent's
+/// quarter of the next level, fills its border from the neighbours' edge
+/// strips, encodes it and writes it (tiles the writer has are kept; halo
+/// tiles are not stored). A tile's bytes depend only on the interiors of
+/// itself and its neighbours.
 class LevelLoop {
  public:
   /// A loop over `context`; progress counts `to_resample` tiles to
@@ -154,11 +172,13 @@ class LevelLoop {
 };
 
 /// Sets the manifest's value range from `ranges` and finishes the staged
-/// build into `output` (TileWriter::Finish), removing the staged build
-/// options first. Returns the seconds it took.
+/// build into `output` (TileWriter::Finish); a directory pyramid then loses
+/// the staged build options (build.json stays in the staging directory
+/// until the final rename, so that a build killed while finishing
+/// resumes). Returns the seconds it took.
 double FinishPyramid(PyramidManifest& manifest, TileWriter& writer,
                      const std::vector<std::pair<TileKey, TileValueRange>>& ranges,
-                     const std::filesystem::path& staging, const std::string& output);
+                     const std::string& output);
 
 /// Builds partition `options.partition` of the build `setup` describes
 /// (pyramid_partition.cc); BuildPyramid's partitioned path. `start` is when

@@ -109,10 +109,11 @@ MosaicSetup PrepareMosaicBuild(const RasterMosaic& mosaic, const Body& body,
   const std::shared_ptr<const MosaicTileIndex> index = r.index;
   ResampleOptions ro = o.resample;
   ro.threads = 1;
-  setup.resample_tile = [&mosaic, &body, &mapping, index, ro](const TileKey& key,
-                                                              const FaceGrid& grid, float* out) {
+  setup.resample_tile = [&mosaic, &body, &mapping, index, ro](
+                            const TileKey& key, const FaceGrid& grid,
+                            std::span<const PixelRect> rects, float* out) {
     const std::vector<std::size_t> meeting = index->InputsOf(key);
-    ResampleMosaic(mosaic, meeting, body, mapping, grid, ro, out);
+    ResampleMosaic(mosaic, meeting, body, mapping, grid, ro, out, rects);
   };
   return r;
 }
@@ -352,20 +353,8 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
   const int n = format.layout.tile_size, b = format.layout.border, size = format.stored_size();
   const int channels = setup.channels;
 
-  detail::LevelContext context;
-  context.body = &body;
-  context.mapping = &mapping;
-  context.resample = po.resample;
-  context.format = format;
-  context.channels = channels;
-  context.alpha = setup.alpha;
-  context.srgb = m.srgb;
-  context.writer = writer.get();
-  context.threads = detail::WorkerThreads(o.threads);
-  context.memory_budget = o.memory_budget;
-  context.temp_dir = staging;
-  context.progress = o.progress;
-  context.resample_tile = setup.resample_tile;
+  detail::LevelContext context =
+      detail::BuildLevelContext(nullptr, body, mapping, po, setup, *writer, staging);
   context.known_interior = [&](const TileKey& key, float* interior) {
     if (Contains(changed[key.level()], key)) return false;
     const std::optional<TileImage> img = old_store.ReadTile(key);
@@ -430,7 +419,7 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
       ++result.tiles_kept;
     }
   }
-  const double finish = detail::FinishPyramid(m, *writer, ranges, staging, o.pyramid);
+  const double finish = detail::FinishPyramid(m, *writer, ranges, o.pyramid);
   result.manifest = m;
   result.resampled = changed[max_level].size();
   result.tiles_written = loop.written();

@@ -551,22 +551,8 @@ BuildResult BuildPartition(const RasterSource* source, const Body& body, const M
   const bool archive = o.store == StoreFormat::kArchive;
   auto writer = archive ? TileWriter::Create(o.store, setup.format, dir.string(), true)
                         : TileWriter::Create(o.store, setup.format, staging.string(), false);
-  LevelContext context;
-  context.source = source;
-  context.resample_tile = setup.resample_tile;
-  context.body = &body;
-  context.mapping = &mapping;
-  context.resample = o.resample;
-  context.format = setup.format;
-  context.channels = setup.channels;
-  context.alpha = setup.alpha;
-  context.srgb = m.srgb;
-  context.writer = writer.get();
-  context.threads = WorkerThreads(o.threads);
-  context.memory_budget = o.memory_budget;
-  context.temp_dir = dir;
-  context.progress = o.progress;
-  LevelLoop loop(std::move(context), levels.empty() ? 0 : levels.front().keys->size(), own_total);
+  LevelLoop loop(BuildLevelContext(source, body, mapping, o, setup, *writer, dir),
+                 levels.empty() ? 0 : levels.front().keys->size(), own_total);
   const std::unique_ptr<InteriorStore> unit_interiors = loop.Run(levels, nullptr, nullptr);
   writer.reset();
 
@@ -761,7 +747,7 @@ BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
     loop.Run(levels, &keys[unit_level], std::move(interiors));
   }
   ranges.insert(ranges.end(), loop.ranges().begin(), loop.ranges().end());
-  const double finish = detail::FinishPyramid(m, *writer, ranges, staging, o.output);
+  const double finish = detail::FinishPyramid(m, *writer, ranges, o.output);
   writer.reset();
   fs::remove_all(PartitionsPath(o.output));
 

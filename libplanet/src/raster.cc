@@ -32,6 +32,14 @@ std::string Quote(const std::string& path) { return "'" + path + "'"; }
 constexpr long long kMaxSide = 1LL << 22;
 constexpr long long kMaxPixels = 1LL << 41;
 
+// The message for a raster of `width` x `height` pixels that is refused.
+template <typename Int>
+std::string UnusableSize(const std::string& path, Int width, Int height) {
+  return Quote(path) + ": unusable size " + std::to_string(width) + " x " +
+         std::to_string(height) + " pixels (each side must be 1.." + std::to_string(kMaxSide) +
+         ", at most " + std::to_string(kMaxPixels) + " pixels in all)";
+}
+
 // sRGB transfer function, decoded to linear light.
 float SrgbToLinear(float c) { return static_cast<float>(detail::SrgbToLinear(c)); }
 
@@ -183,11 +191,13 @@ class MappedPixels {
 };
 
 // Keeps a range of a MappedPixels mapped while blocks use it; releases its
-// pages when the last goes.
+// pages when the last goes (a range never given a map releases nothing).
 struct MappedRange {
   std::shared_ptr<const MappedPixels> map;
   std::uint64_t offset = 0, bytes = 0;
-  ~MappedRange() { map->Release(offset, bytes); }
+  ~MappedRange() {
+    if (map) map->Release(offset, bytes);
+  }
 };
 
 }  // namespace
@@ -309,24 +319,49 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   }
   if (st.st_size == 0) throw InputError(Quote(path) + ": empty file, not an image");
 
+  // TIFFs: tag types and the image size first, from the directory itself:
+  // libtiff and OpenImageIO skip a mistyped tag silently and refuse absurd
+  // sizes with a vague message.
+  const detail::TiffDirectoryScan scan = detail::ScanTiffDirectory(path);
+  constexpr auto kSide = static_cast<std::uint64_t>(kMaxSide);
+  if (scan.read && (scan.width < 1 || scan.height < 1 || scan.width > kSide ||
+                    scan.height > kSide ||
+                    scan.width * scan.height > static_cast<std::uint64_t>(kMaxPixels))) {
+    throw InputError(UnusableSize(path, scan.width, scan.height));
+  }
+
   std::unique_ptr<RasterSource> source(new RasterSource());
   Impl& impl = *source->impl_;
   impl.warn = options.warn;
   impl.budget = options.cache_bytes;
-  impl.input = OIIO::ImageInput::open(path);
+  // A file that starts like a TIFF is read by the TIFF reader only: when it
+  // is damaged, OpenImageIO would otherwise try every other format's reader
+  // on it (LibRaw's among them), slowly and for nothing.
+  bool tiff_magic = false;
+  if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+    char magic[4] = {};
+    const std::size_t n = std::fread(magic, 1, 4, f);
+    std::fclose(f);
+    tiff_magic = n == 4 && (std::memcmp(magic, "II*\0", 4) == 0 || std::memcmp(magic, "MM\0*", 4) == 0 ||
+                            std::memcmp(magic, "II+\0", 4) == 0 || std::memcmp(magic, "MM\0+", 4) == 0);
+  }
+  if (tiff_magic) {
+    impl.input = OIIO::ImageInput::create("tiff");
+    OIIO::ImageSpec opened;
+    if (impl.input && !impl.input->open(path, opened)) {
+      (void)impl.input->geterror();  // clear it
+      impl.input.reset();
+    }
+    if (!impl.input) {
+      (void)OIIO::geterror();
+      throw InputError(Quote(path) + ": corrupt or truncated TIFF file: its directory cannot be read");
+    }
+  } else {
+    impl.input = OIIO::ImageInput::open(path);
+  }
   if (!impl.input) {
     std::string why = OIIO::geterror();
     if (why.empty()) why = "unknown format";
-    // A file that starts like a TIFF but does not open is damaged.
-    char magic[4] = {};
-    if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
-      const std::size_t n = std::fread(magic, 1, 4, f);
-      std::fclose(f);
-      if (n == 4 && (std::memcmp(magic, "II*\0", 4) == 0 || std::memcmp(magic, "MM\0*", 4) == 0 ||
-                     std::memcmp(magic, "II+\0", 4) == 0 || std::memcmp(magic, "MM\0+", 4) == 0)) {
-        throw InputError(Quote(path) + ": corrupt or truncated TIFF file: its directory cannot be read");
-      }
-    }
     throw InputError(Quote(path) + ": not an image that can be read (" + why + ")");
   }
   const OIIO::ImageSpec& s = impl.input->spec();
@@ -338,9 +373,7 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   spec.channels = s.nchannels;
   if (s.width <= 0 || s.height <= 0 || s.width > kMaxSide || s.height > kMaxSide ||
       static_cast<long long>(s.width) * s.height > kMaxPixels) {
-    throw InputError(Quote(path) + ": unusable size " + std::to_string(s.width) + " x " +
-                     std::to_string(s.height) + " pixels (each side must be 1.." +
-                     std::to_string(kMaxSide) + ")");
+    throw InputError(UnusableSize(path, s.width, s.height));
   }
   if (s.nchannels < 1 || s.nchannels > 4) {
     throw InputError(Quote(path) + ": " + std::to_string(s.nchannels) +
@@ -456,6 +489,7 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   }
   if (spec.format == "tiff") {
     impl.mapped = MappedPixels::Map(path, spec, source->block_size_);
+    if (impl.mapped) impl.budget = std::min(impl.budget, kMappedCacheBytes);
     if (impl.mapped && !impl.mapped->tiled()) {
       impl.bands.resize((spec.height + source->block_size_ - 1) / source->block_size_);
     }

@@ -186,9 +186,13 @@ class MosaicTileIndex {
 /// MosaicTileIndex::InputsOf) whose resampled value is valid, converted to
 /// the output vertical datum; NaN where none is. Inputs after the pixels
 /// are all valid are not read. With one input and no conversion the values
-/// are exactly Resample's. Throws InputError if an input cannot be read.
+/// are exactly Resample's. With `rects`, only the pixels inside them are
+/// written (the others are left alone), each with the value the whole grid
+/// gives it (as ResamplePixels). Throws InputError if an input cannot be
+/// read.
 void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inputs,
                     const Body& body, const Mapping& mapping, const FaceGrid& grid,
-                    const ResampleOptions& options, float* out);
+                    const ResampleOptions& options, float* out,
+                    std::span<const PixelRect> rects = {});
 
 }  // namespace planet
