@@ -162,7 +162,9 @@ BuildResult BuildPyramid(const RasterMosaic& mosaic, const Body& body, const Map
   const auto start = Clock::now();
   o.Validate();
   MosaicSetup ms = PrepareMosaicBuild(mosaic, body, mapping, o);
-  return detail::RunBuild(nullptr, body, mapping, o, std::move(ms.setup), start);
+  // One input: its errors say what a single input's do.
+  const std::shared_ptr<const RasterSource> only = mosaic.size() == 1 ? mosaic.Acquire(0) : nullptr;
+  return detail::RunBuild(only.get(), body, mapping, o, std::move(ms.setup), start);
 }
 
 AddResult AddToPyramid(const PyramidAddOptions& o) {
