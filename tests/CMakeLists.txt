@@ -134,5 +134,14 @@ if(TARGET planet-view)
     set_tests_properties(view_window.pyramid PROPERTIES FIXTURES_SETUP planet_view_window)
     set_tests_properties(view_window.flight PROPERTIES FIXTURES_REQUIRED planet_view_window
       FAIL_REGULAR_EXPRESSION "planet-view: (error|warning)")
+    if(PLANET_SANITIZE)
+      # Mesa's GLX driver, loaded by GLFW with dlopen and unloaded before exit,
+      # leaks 112 bytes that LeakSanitizer can only show as "<unknown module>"
+      # frames (no name a suppression could match): leak checking is off for
+      # this one test; every other sanitizer check stays on
+      # (docs/reliability.md).
+      set_tests_properties(view_window.flight PROPERTIES ENVIRONMENT
+        "ASAN_OPTIONS=detect_leaks=0:check_initialization_order=1:strict_init_order=1:halt_on_error=1")
+    endif()
   endif()
 endif()
