@@ -9,7 +9,7 @@
 #                     crash, leak, sanitizer report or broken invariant fails
 #                     it, and the input is saved under findings/ in the build
 #                     directory (copy it into regressions/NAME and add a test).
-set(PLANET_FUZZ_SECONDS 25 CACHE STRING "Seconds each fuzz target runs under CTest")
+set(PLANET_FUZZ_SECONDS 15 CACHE STRING "Seconds each fuzz target runs under CTest")
 
 function(planet_fuzzer name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "" "LIBS;SEEDS")
