@@ -1,6 +1,7 @@
 // Many input rasters as one: lazily opened inputs, a tile index over their
 // footprints, resampling by priority.
 #include "planet/mosaic.h"
+#include "planet/pyramid.h"
 
 #include <algorithm>
 #include <cmath>
@@ -187,37 +188,8 @@ MosaicTileIndex::MosaicTileIndex(const RasterMosaic& mosaic, const Body& body,
   bool any_global = false;
   for (std::size_t i = 0; i < n; ++i) {
     const MosaicInputInfo& info = mosaic.info(i);
-    std::vector<std::vector<TileKey>>& tiles = tiles_[i];
-    tiles.resize(level + 1);
-    std::vector<TileKey>& top = tiles[level];
-    if (info.global) {
-      any_global = true;
-      const std::uint32_t side = std::uint32_t{1} << level;
-      for (Face f = 0; f < kFaceCount; ++f) {
-        for (std::uint32_t y = 0; y < side; ++y) {
-          for (std::uint32_t x = 0; x < side; ++x) top.emplace_back(f, level, x, y);
-        }
-      }
-      std::sort(top.begin(), top.end());
-    } else {
-      // The rectangle PyramidTiles (pyramid.h) covers for a regional input.
-      const Extent& e = info.extent;
-      LatLonRect rect;
-      rect.lat_min = std::max(-90.0, e.south);
-      rect.lat_max = std::min(90.0, e.north);
-      if (e.east - e.west < 360) {
-        rect.lon_min = WrapLongitude(e.west);
-        rect.lon_max = WrapLongitude(e.east);
-        if (rect.lon_max == -180 && e.east > e.west) rect.lon_max = 180;
-      }
-      top = TilesCoveringRect(body, mapping, rect, level, std::size_t(1) << 26);
-    }
-    for (int l = level - 1; l >= 0; --l) {
-      for (const TileKey& t : tiles[l + 1]) {
-        const TileKey p = t.parent();
-        if (tiles[l].empty() || !(tiles[l].back() == p)) tiles[l].push_back(p);
-      }
-    }
+    if (info.global) any_global = true;
+    tiles_[i] = PyramidTiles(body, mapping, info.extent, info.global, level);
   }
   for (std::size_t r = 0; r < n; ++r) {
     const std::size_t i = mosaic.by_priority()[r];
