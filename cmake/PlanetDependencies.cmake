@@ -4,6 +4,7 @@ find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(GeographicLib REQUIRED IMPORTED_TARGET geographiclib)
 include(${CMAKE_CURRENT_LIST_DIR}/PlanetImageDependencies.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/PlanetOpenImageIO.cmake)
 
 # nlohmann_json: header-only, used inside the library (manifests) too.
 find_package(nlohmann_json 3 CONFIG REQUIRED)

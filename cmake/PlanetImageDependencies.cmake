@@ -1,15 +1,7 @@
-# OpenImageIO (pixels), libtiff and libgeotiff (georeferencing). Shared by the
-# build and by the installed libplanetConfig.cmake.
-find_package(OpenImageIO CONFIG REQUIRED)
-# Debian's OpenImageIO exports /usr/include/opencv4, which does not exist and
-# breaks CMake's generate step: drop it.
-foreach(prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
-  get_target_property(dirs OpenImageIO::OpenImageIO ${prop})
-  if(dirs)
-    list(REMOVE_ITEM dirs /usr/include/opencv4)
-    set_target_properties(OpenImageIO::OpenImageIO PROPERTIES ${prop} "${dirs}")
-  endif()
-endforeach()
+# libtiff and libgeotiff (georeferencing) and the tile stores' libraries.
+# Shared by the build and by the installed libplanetConfig.cmake (a static
+# libplanet needs them to link; OpenImageIO it does not: the library loads it
+# at run time from its module, planet_oiio.so, see PlanetOpenImageIO.cmake).
 find_package(TIFF REQUIRED)
 # libgeotiff-dev ships neither a CMake config nor a .pc file.
 find_path(GEOTIFF_INCLUDE_DIR geotiff.h PATH_SUFFIXES geotiff REQUIRED)

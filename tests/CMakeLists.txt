@@ -46,14 +46,16 @@ add_test(NAME package.find_package
           "-DCMAKE_EXE_LINKER_FLAGS=${PLANET_SANITIZER_FLAGS_STRING}")
 add_test(NAME package.build
   COMMAND ${CMAKE_COMMAND} --build ${PLANET_CONSUMER_DIR}/build)
-add_test(NAME package.run COMMAND ${PLANET_CONSUMER_DIR}/build/consumer)
+add_test(NAME package.run COMMAND ${PLANET_CONSUMER_DIR}/build/consumer ${PROJECT_SOURCE_DIR}/data/etopo5.tif)
 set_tests_properties(package.install PROPERTIES FIXTURES_SETUP planet_installed)
 set_tests_properties(package.find_package PROPERTIES FIXTURES_REQUIRED planet_installed
   FIXTURES_SETUP planet_consumer_configured)
 set_tests_properties(package.build PROPERTIES FIXTURES_REQUIRED planet_consumer_configured
   FIXTURES_SETUP planet_consumer_built)
+# The installed OpenImageIO module, not the build tree's, reads the raster.
 set_tests_properties(package.run PROPERTIES FIXTURES_REQUIRED planet_consumer_built
-  PASS_REGULAR_EXPRESSION "^algebraic\\(0.87\\) ")
+  PASS_REGULAR_EXPRESSION "^algebraic\\(0.87\\) .*\nraster 4320 x 2161\n$"
+  ENVIRONMENT "PLANET_OIIO_MODULE=${PLANET_CONSUMER_DIR}/prefix/${CMAKE_INSTALL_LIBDIR}/libplanet/planet_oiio.so")
 planet_test(body_test body_test.cc)
 target_link_libraries(body_test PRIVATE PkgConfig::GeographicLib)
 planet_test(tile_test tile_test.cc)

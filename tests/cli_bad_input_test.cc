@@ -8,10 +8,12 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <utility>
 
 #include "cli_test_util.h"
 #include "temp_dir.h"
@@ -172,6 +174,34 @@ TEST_F(CliBadInput, OnePixelRaster) {
     ASSERT_EQ(s.status, 0) << s.err;
     EXPECT_EQ(nlohmann::json::parse(s.out)["value"], 1234.5) << place;
   }
+}
+
+// OpenImageIO is loaded from libplanet's module on first use
+// (libplanet/src/oiio_module.h): without it, reading an image is one clear
+// error naming each place tried, and nothing is written.
+TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
+  const std::string text = Path("not_a_module.so");
+  std::ofstream(text) << std::string(256, '#') << "\nnot a shared library\n";
+  const std::string input = std::string(PLANET_DATA_DIR) + "/etopo5.tif";
+  const std::string intro =
+      "planet-tile: error: cannot read or write images: libplanet's OpenImageIO module "
+      "planet_oiio.so was not found (install libplanet, or set PLANET_OIIO_MODULE to its path); "
+      "tried:\n  ";
+  for (const auto& [module, why] :
+       {std::pair<std::string, std::string>{Path("missing.so"), "no such file"},
+        {text, text + ": invalid ELF header"}}) {
+    const CommandResult r = testing::RunProgram(
+        PLANET_TILE_PATH, {"build", input, "-o", Path("p")}, "",
+        [&] { setenv("PLANET_OIIO_MODULE", module.c_str(), 1); });
+    EXPECT_EQ(r.status, 1) << r.err;
+    EXPECT_EQ(r.err, intro + module + ": " + why + "\n");
+    EXPECT_FALSE(fs::exists(Path("p")));
+  }
+  // Commands that read no image do not need the module.
+  const CommandResult q = testing::RunProgram(
+      PLANET_TILE_PATH, {"query", "--lat", "46.55", "--lon", "7.98", "--level", "12"}, "",
+      [&] { setenv("PLANET_OIIO_MODULE", Path("missing.so").c_str(), 1); });
+  EXPECT_EQ(q.status, 0) << q.err;
 }
 
 }  // namespace

@@ -1,7 +1,6 @@
 #include "planet/image_io.h"
 
 
-#include <OpenImageIO/imageio.h>
 #include <tiffio.h>
 #include <unistd.h>
 
@@ -12,7 +11,9 @@
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+#include <utility>
 
+#include "oiio_module.h"
 #include "srgb.h"
 
 namespace planet {
@@ -43,12 +44,17 @@ void RenameIntoPlace(const std::string& tmp, const std::string& path) {
   }
 }
 
-void WriteWithOiio(const std::string& path, const std::string& format_hint,
-                   const OIIO::ImageSpec& spec, const void* data) {
+// Writes a whole image through OpenImageIO, to a temporary file renamed
+// into place.
+void WriteWithOiio(const std::string& path, const char* format, const detail::OiioWriteSpec& spec,
+                   const void* data) {
+  const detail::OiioApi& oiio = detail::Oiio();
   const std::string tmp = TempPathFor(path);
-  auto out = OIIO::ImageOutput::create(format_hint);
-  if (!out || !out->open(tmp, spec) || !out->write_image(spec.format, data) || !out->close()) {
-    std::string why = out ? out->geterror() : OIIO::geterror();
+  std::string why;
+  detail::OiioWriter* out = oiio.create(tmp.c_str(), format, &spec, &why);
+  bool ok = out && oiio.write_rows(out, 0, spec.height, data, &why);
+  if (out) ok = oiio.finish(out, ok, &why) && ok;
+  if (!ok) {
     std::remove(tmp.c_str());
     throw std::runtime_error("cannot write '" + path + "': " + (why.empty() ? "write failed" : why));
   }
@@ -142,23 +148,23 @@ std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channel
 
 void WriteFloatTiff(const std::string& path, int width, int height, int channels,
                     std::span<const float> values) {
-  OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::FLOAT);
-  spec.attribute("compression", "none");
+  detail::OiioWriteSpec spec{width, height, channels, true};
+  spec.compression = "none";
   WriteWithOiio(path, "tiff", spec, values.data());
 }
 
 void WriteTiff8(const std::string& path, int width, int height, int channels,
                 std::span<const std::uint8_t> pixels) {
-  OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
-  spec.attribute("compression", "none");
+  detail::OiioWriteSpec spec{width, height, channels, false};
+  spec.compression = "none";
   if (channels == 2 || channels == 4) spec.alpha_channel = channels - 1;
   WriteWithOiio(path, "tiff", spec, pixels.data());
 }
 
 void WritePng8(const std::string& path, int width, int height, int channels,
                std::span<const std::uint8_t> pixels, int compression) {
-  OIIO::ImageSpec spec(width, height, channels, OIIO::TypeDesc::UINT8);
-  spec.attribute("png:compressionLevel", compression);
+  detail::OiioWriteSpec spec{width, height, channels, false};
+  spec.png_compression = compression;
   WriteWithOiio(path, "png", spec, pixels.data());
 }
 
@@ -173,8 +179,7 @@ struct ImageWriter::Impl {
   std::size_t row_bytes = 0;
   int next_row = 0;  // the next row WriteRows expects
   // PNG:
-  std::unique_ptr<OIIO::ImageOutput> out;
-  OIIO::TypeDesc type;
+  detail::OiioWriter* out = nullptr;
   // TIFF:
   TIFF* tiff = nullptr;
   std::vector<unsigned char> partial;  // rows of a strip not yet complete
@@ -205,15 +210,14 @@ ImageWriter::ImageWriter(const std::string& path, int width, int height, int cha
   const bool alpha = sample == Sample::kUInt8 && (channels == 2 || channels == 4);
   const bool png = path.size() > 4 && path.compare(path.size() - 4, 4, ".png") == 0;
   if (png) {
-    m.type = sample == Sample::kUInt8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
-    OIIO::ImageSpec spec(width, height, channels, m.type);
-    spec.attribute("png:compressionLevel", 1);
+    detail::OiioWriteSpec spec{width, height, channels, sample != Sample::kUInt8};
+    spec.png_compression = 1;
     if (alpha) spec.alpha_channel = channels - 1;
-    m.out = OIIO::ImageOutput::create("png");
-    if (!m.out || !m.out->open(m.tmp, spec)) {
-      const std::string why = m.out ? m.out->geterror() : OIIO::geterror();
+    std::string why;
+    m.out = detail::Oiio().create(m.tmp.c_str(), "png", &spec, &why);
+    if (!m.out) {
       std::remove(m.tmp.c_str());
-      m.Fail(why);
+      m.Fail(why.empty() ? "cannot create the file" : why);
     }
     return;
   }
@@ -240,7 +244,8 @@ ImageWriter::ImageWriter(const std::string& path, int width, int height, int cha
 
 ImageWriter::~ImageWriter() {
   if (!impl_->committed) {
-    if (impl_->out) impl_->out->close();
+    std::string why;
+    if (impl_->out) detail::Oiio().finish(impl_->out, false, &why);
     if (impl_->tiff) TIFFClose(impl_->tiff);
     std::remove(impl_->tmp.c_str());
   }
@@ -253,7 +258,8 @@ void ImageWriter::WriteRows(int y0, int y1, const void* data) {
   }
   m.next_row = y1;
   if (m.out) {
-    if (!m.out->write_scanlines(y0, y1, 0, m.type, data)) m.Fail(m.out->geterror());
+    std::string why;
+    if (!detail::Oiio().write_rows(m.out, y0, y1, data, &why)) m.Fail(why);
     return;
   }
   const auto* p = static_cast<const unsigned char*>(data);
@@ -285,8 +291,9 @@ void ImageWriter::Commit() {
   Impl& m = *impl_;
   if (m.next_row != m.height) m.Fail("only " + std::to_string(m.next_row) + " rows written");
   if (m.out) {
-    if (!m.out->close()) m.Fail(m.out->geterror());
-    m.out.reset();
+    std::string why;
+    detail::OiioWriter* out = std::exchange(m.out, nullptr);
+    if (!detail::Oiio().finish(out, true, &why)) m.Fail(why.empty() ? "write failed" : why);
   } else {
     const bool ok = TIFFFlush(m.tiff) == 1;
     TIFFClose(m.tiff);

@@ -1,6 +1,5 @@
 #include "planet/raster.h"
 
-#include <OpenImageIO/imageio.h>
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -20,6 +19,7 @@
 #include <unordered_map>
 
 #include "geotiff.h"
+#include "oiio_module.h"
 #include "srgb.h"
 
 namespace planet {
@@ -249,9 +249,13 @@ int GeoReference::PeriodColumns(int width) const {
 }
 
 struct RasterSource::Impl {
-  std::unique_ptr<OIIO::ImageInput> input;  // guarded by io_mutex
+  // The file open in OpenImageIO (guarded by io_mutex); closed with the source.
+  struct CloseReader {
+    void operator()(detail::OiioReader* r) const { detail::Oiio().close(r); }
+  };
+  std::unique_ptr<detail::OiioReader, CloseReader> input;
   std::mutex io_mutex;
-  OIIO::TypeDesc file_type;
+  std::size_t file_sample_bytes = 0;  // bytes of one sample as the file stores it
   std::function<void(const std::string&)> warn;
   std::atomic<bool> warned_range{false};
   // Decoding: for 8- and 16-bit samples a table from raw value to value
@@ -345,63 +349,53 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
     tiff_magic = n == 4 && (std::memcmp(magic, "II*\0", 4) == 0 || std::memcmp(magic, "MM\0*", 4) == 0 ||
                             std::memcmp(magic, "II+\0", 4) == 0 || std::memcmp(magic, "MM\0+", 4) == 0);
   }
-  if (tiff_magic) {
-    impl.input = OIIO::ImageInput::create("tiff");
-    OIIO::ImageSpec opened;
-    if (impl.input && !impl.input->open(path, opened)) {
-      (void)impl.input->geterror();  // clear it
-      impl.input.reset();
-    }
-    if (!impl.input) {
-      (void)OIIO::geterror();
-      throw InputError(Quote(path) + ": corrupt or truncated TIFF file: its directory cannot be read");
-    }
-  } else {
-    impl.input = OIIO::ImageInput::open(path);
+  const detail::OiioApi& oiio = detail::Oiio();
+  detail::OiioImageInfo s;
+  std::string why;
+  impl.input.reset(oiio.open(path.c_str(), tiff_magic ? "tiff" : nullptr, &s, &why));
+  if (!impl.input && tiff_magic) {
+    throw InputError(Quote(path) + ": corrupt or truncated TIFF file: its directory cannot be read");
   }
   if (!impl.input) {
-    std::string why = OIIO::geterror();
     if (why.empty()) why = "unknown format";
     throw InputError(Quote(path) + ": not an image that can be read (" + why + ")");
   }
-  const OIIO::ImageSpec& s = impl.input->spec();
   RasterSpec& spec = source->spec_;
   spec.path = path;
-  spec.format = impl.input->format_name();
+  spec.format = s.format;
   spec.width = s.width;
   spec.height = s.height;
-  spec.channels = s.nchannels;
+  spec.channels = s.channels;
   if (s.width <= 0 || s.height <= 0 || s.width > kMaxSide || s.height > kMaxSide ||
       static_cast<long long>(s.width) * s.height > kMaxPixels) {
     throw InputError(UnusableSize(path, s.width, s.height));
   }
-  if (s.nchannels < 1 || s.nchannels > 4) {
-    throw InputError(Quote(path) + ": " + std::to_string(s.nchannels) +
+  if (s.channels < 1 || s.channels > 4) {
+    throw InputError(Quote(path) + ": " + std::to_string(s.channels) +
                      " channels are not supported (1 grey, 2 grey+alpha, 3 RGB, 4 RGBA)");
   }
-  if (!s.channelformats.empty()) {
-    for (const auto& f : s.channelformats) {
-      if (f != s.format) {
-        throw InputError(Quote(path) + ": channels of different sample types are not supported");
-      }
-    }
+  if (s.mixed_types) {
+    throw InputError(Quote(path) + ": channels of different sample types are not supported");
   }
-  impl.file_type = s.format;
-  switch (s.format.basetype) {
-    case OIIO::TypeDesc::UINT8: spec.type = SampleType::kUInt8; break;
-    case OIIO::TypeDesc::UINT16: spec.type = SampleType::kUInt16; break;
-    case OIIO::TypeDesc::INT16: spec.type = SampleType::kInt16; break;
-    case OIIO::TypeDesc::FLOAT: spec.type = SampleType::kFloat32; break;
-    case OIIO::TypeDesc::DOUBLE:
+  switch (s.type) {
+    case detail::OiioType::kUInt8: spec.type = SampleType::kUInt8; break;
+    case detail::OiioType::kUInt16: spec.type = SampleType::kUInt16; break;
+    case detail::OiioType::kInt16: spec.type = SampleType::kInt16; break;
+    case detail::OiioType::kFloat32: spec.type = SampleType::kFloat32; break;
+    case detail::OiioType::kFloat64:
       spec.type = SampleType::kFloat64;
       if (impl.warn) {
         impl.warn(Quote(path) + ": float64 samples are read as float32 (about 7 significant digits)");
       }
       break;
     default:
-      throw InputError(Quote(path) + ": sample type " + std::string(s.format.c_str()) +
+      throw InputError(Quote(path) + ": sample type " + s.type_name +
                        " is not supported (supported: uint8, uint16, int16, float32, float64)");
   }
+  impl.file_sample_bytes = spec.type == SampleType::kUInt8 ? 1
+                           : spec.type == SampleType::kFloat32 ? 4
+                           : spec.type == SampleType::kFloat64 ? 8
+                                                               : 2;
   spec.tiled = s.tile_width > 0 && s.tile_height > 0 && s.tile_depth <= 1;
   spec.tile_width = s.tile_width;
   spec.tile_height = s.tile_height;
@@ -561,13 +555,9 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
   auto block = direct ? std::make_shared<RasterBlock>() : nullptr;
   std::vector<unsigned char> raw;
   std::vector<unsigned char>& target = direct ? block->data : raw;
-  target.resize(count * impl.file_type.size());
-  bool ok = by_tiles ? impl.input->read_tiles(0, 0, x0, x1, y0, y1, 0, 1, 0, nc, impl.file_type,
-                                              target.data())
-                     : impl.input->read_scanlines(0, 0, y0, y1, 0, 0, nc, impl.file_type,
-                                                  target.data());
-  if (!ok) {
-    std::string why = impl.input->geterror();
+  target.resize(count * impl.file_sample_bytes);
+  std::string why;
+  if (!detail::Oiio().read(impl.input.get(), by_tiles, x0, x1, y0, y1, nc, target.data(), &why)) {
     if (why.empty()) why = "read failed";
     throw InputError(Quote(spec_.path) + ": cannot read pixels of rows " + std::to_string(y0) +
                      ".." + std::to_string(y1 - 1) + " (" + why + "): the file is corrupt or truncated");
