@@ -5,6 +5,11 @@ function(planet_test name)
   target_link_libraries(${name} PRIVATE planet::planet planet_warnings GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/libplanet/src)
   target_compile_definitions(${name} PRIVATE PLANET_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  # Instrumented builds run about 10x slower: a few exhaustive sweeps stop a
+  # level earlier there (PLANET_TEST_SANITIZED; the normal build runs them whole).
+  if(PLANET_SANITIZE)
+    target_compile_definitions(${name} PRIVATE PLANET_TEST_SANITIZED=1)
+  endif()
   # PLANET_TEST_PROPERTIES_<name>, when set: test properties for every test
   # of the program (see the renderer's tests below).
   if(DEFINED PLANET_TEST_PROPERTIES_${name})

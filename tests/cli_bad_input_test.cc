@@ -187,9 +187,10 @@ TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
       "planet-tile: error: cannot read or write images: libplanet's OpenImageIO module "
       "planet_oiio.so was not found (install libplanet, or set PLANET_OIIO_MODULE to its path); "
       "tried:\n  ";
-  for (const auto& [module, why] :
+  for (const auto& [place, why] :
        {std::pair<std::string, std::string>{Path("missing.so"), "no such file"},
         {text, text + ": invalid ELF header"}}) {
+    const std::string module = place;
     const CommandResult r = testing::RunProgram(
         PLANET_TILE_PATH, {"build", input, "-o", Path("p")}, "",
         [&] { setenv("PLANET_OIIO_MODULE", module.c_str(), 1); });

@@ -619,7 +619,12 @@ TEST(TileArea, TilesOfEveryLevelCoverTheBodyOnce) {
                                  MappingMethod::kAlgebraic, MappingMethod::kNowell}) {
       const Mapping m(method);
       const bool main_methods = method == MappingMethod::kGnomonic || method == MappingMethod::kQsc;
+      // One level less under the sanitizers (a quarter of the tiles).
+#ifdef PLANET_TEST_SANITIZED
+      const int deepest = main_methods ? 5 : 4;
+#else
       const int deepest = main_methods ? 6 : 5;
+#endif
       for (int level = 4; level <= deepest; ++level) {
         double sum = 0;
         for (const TileKey& t : AllTiles(level)) sum += TileArea(body, m, t);

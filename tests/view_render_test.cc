@@ -47,7 +47,7 @@ double Elevation(double lat, double lon) {
   const double c = std::cos(lat * kDegree);
   return 4000 * std::sin(2 * lon * kDegree) * c * c + 2000 * std::sin(3 * lat * kDegree);
 }
-constexpr double kLowest = -6000, kHighest = 6000;
+constexpr double kHighest = 6000;  // the field lies within -6000 .. kHighest
 
 // Rough elevation for the crack test: Elevation plus up to +-3000 m of
 // noise, one value per 0.25-degree cell (cell x, y from the north-west), so
