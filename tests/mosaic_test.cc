@@ -420,9 +420,9 @@ TEST_P(AddTest, BuildOfBothEqualsAddingTheSecond) {
   EXPECT_GT(kept, before.size() / 2);
   EXPECT_GT(changed, 0u);
   EXPECT_EQ(r.tiles_kept + r.tiles_written, after.size());
-  if (variant != 2) {
-    EXPECT_LT(r.resampled, before.size() / 4);
-  }
+  // Only the deepest tiles B meets are resampled, int16 too (its tiles hold
+  // the rounded interiors the build used).
+  EXPECT_LT(r.resampled, before.size() / 4);
   // Again: nothing changes.
   const AddResult again = AddToPyramid(ao);
   EXPECT_FALSE(again.changed);

@@ -650,9 +650,15 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
   std::mutex progress_mutex;
   std::atomic<std::uint64_t> written{0}, skipped{0};
   const std::size_t interior_floats = static_cast<std::size_t>(n) * n * channels;
-  // float32 tiles store interiors losslessly: a resume reads them back
-  // instead of resampling them again.
-  const bool lossless = format.type == TileDataType::kFloat32;
+  // Elevation tiles store interiors as they are used: float32 exactly, and
+  // int16 interiors are rounded to their stored values (RoundToStoredValues)
+  // before they feed borders' neighbours' mips and coarser levels. So a tile
+  // read back is the interior the build used: a resume and an add read
+  // tiles back instead of resampling them again.
+  const bool lossless = !imagery;
+  auto round_to_stored = [&](std::vector<float>& interior) {
+    if (lossless) RoundToStoredValues(format, interior);
+  };
   auto report = [&](bool resampled) {
     if (!c_.progress) return;
     std::lock_guard lock(progress_mutex);
@@ -740,6 +746,7 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
           ResamplePixels(*c_.source, *c_.body, *c_.mapping, tile_grid(key), one_thread, edge_rects,
                          s.interior.data());
         }
+        round_to_stored(s.interior);
       }
       edge_layout.Pack(s.interior.data(), s.edges.data());
       edges->Write(k, s.edges.data());
@@ -755,6 +762,7 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
       if (!first.HasParent(k)) return;
       const auto t0 = Clock::now();
       finer->Read(k, s.child.data());
+      round_to_stored(s.child);  // a partition's unit level may be assembled, not yet rounded
       first.Add(k, (*finer_keys)[k], s.child.data(), s.edges);
       clk.mip.Add(t0);
     });
@@ -799,11 +807,13 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
             Resample(*c_.source, *c_.body, *c_.mapping, tile_grid(key), one_thread,
                      s.interior.data());
           }
+          round_to_stored(s.interior);
           clk.resample.Add(t0);
         }
         report(true);
       } else if (needed) {
         interiors->Read(k, s.interior.data());
+        round_to_stored(s.interior);  // assembled from the finer level
       }
       if (!needed) return;
       if (parents) {

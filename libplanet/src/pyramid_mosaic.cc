@@ -286,9 +286,12 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
   }
 
   // Changed interiors: the deepest tiles the new inputs meet, and their
-  // ancestors; for int16 and rgba8 (interiors not held exactly) every tile.
+  // ancestors. Elevation tiles hold the interiors the build used (float32
+  // exactly, int16 rounded before use: RoundToStoredValues); imagery's 8-bit
+  // codes do not (a transparent pixel and no data are alike), so for imagery
+  // every tile is made again.
   const std::vector<std::vector<TileKey>>& tiles = setup.tiles;
-  const bool lossless = format.type == TileDataType::kFloat32;
+  const bool lossless = format.type != TileDataType::kRgba8;
   std::vector<std::vector<TileKey>> changed(max_level + 1), stored(max_level + 1),
       needed(max_level + 1);
   if (lossless) {

@@ -266,6 +266,14 @@ const char* TileFormat::extension() const {
   return "bin";
 }
 
+void RoundToStoredValues(const TileFormat& format, std::span<float> values) {
+  if (format.type == TileDataType::kRgba8) {
+    throw std::invalid_argument("RoundToStoredValues: the format holds imagery");
+  }
+  if (format.type != TileDataType::kInt16) return;
+  for (float& v : values) v = DequantizeInt16(format, QuantizeInt16(format, v));
+}
+
 TileValueRange ElevationTileRange(const TileFormat& format, std::span<const float> values) {
   CheckSize(format, values.size(), "elevation tile");
   float lo = std::numeric_limits<float>::infinity(), hi = -lo;

@@ -105,6 +105,14 @@ EncodedTile EncodeElevationTile(const TileFormat& format, std::span<const float>
 /// Throws std::invalid_argument for a wrong size or a non-imagery format.
 EncodedTile EncodeImageryTile(const TileFormat& format, std::span<const std::uint8_t> rgba);
 
+/// Rounds elevation values in place to what a tile of `format` stores and
+/// decodes them to: for int16, DecodeTile(EncodeElevationTile(v)) sample by
+/// sample (NaN stays NaN); float32 values are stored exactly and left as they
+/// are. Builds round every interior so before it feeds coarser levels, so
+/// that a tile read back (planet-tile add, --resume) gives the very values
+/// the build used. Throws std::invalid_argument for an imagery format.
+void RoundToStoredValues(const TileFormat& format, std::span<float> values);
+
 /// The value range EncodeElevationTile would record, without encoding.
 TileValueRange ElevationTileRange(const TileFormat& format, std::span<const float> values);
 
