@@ -11,6 +11,7 @@
 #include <map>
 #include <set>
 
+#include "temp_dir.h"
 #include "test_geotiff.h"
 
 namespace planet {
@@ -377,4 +378,32 @@ TEST(Pyramid, ImageryMipsAverageInLinearLight) {
 }
 
 }  // namespace
+// int16 interiors are rounded to their stored codes before use
+// (RoundToStoredValues), so a resume reads the staged int16 tiles back as
+// float32 ones are, and still ends with the uninterrupted build's bytes.
+TEST_F(SmallBuild, Int16ResumeReadsStagedTilesToTheSameBytes) {
+  auto src = RasterSource::Open(input_);
+  PyramidBuildOptions o;
+  o.layout = {64, 2};
+  o.max_level = 4;
+  o.elevation_type = TileDataType::kInt16;
+  o.encoding = TileEncoding::kPng;
+  o.scale = 0.25;
+  o.input_path = input_;
+  o.threads = 2;
+  o.output = (dir_ / "whole").string();
+  BuildPyramid(*src, Body(), Mapping(MappingMethod::kQsc), o);
+  o.output = (dir_ / "cut").string();
+  o.progress = [](const BuildProgress& p) {
+    if (p.done * 2 >= p.total) throw std::runtime_error("interrupted");
+  };
+  EXPECT_THROW(BuildPyramid(*src, Body(), Mapping(MappingMethod::kQsc), o), std::runtime_error);
+  EXPECT_FALSE(fs::exists(dir_ / "cut"));
+  o.progress = {};
+  o.resume = true;
+  const BuildResult r = BuildPyramid(*src, Body(), Mapping(MappingMethod::kQsc), o);
+  EXPECT_GT(r.tiles_skipped, 0u);
+  EXPECT_EQ(testing::TreeContents(dir_ / "whole"), testing::TreeContents(dir_ / "cut"));
+}
+
 }  // namespace planet
