@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -110,6 +111,30 @@ class MosaicTest : public TempDirTest {
     return path;
   }
   static double Plane(double lat, double lon) { return 100 * lat + 10 * lon; }
+  // An 8-bit RGB raster like Write's: channel c of pixel (i, j) holds
+  // f(lat, lon) + 40 c, clamped to 0..255.
+  std::string WriteRgb(const std::string& name, double west, double north, int w, int h,
+                       double step, const std::function<double(double, double)>& f) {
+    testing::TestTiff t;
+    t.width = w;
+    t.height = h;
+    t.channels = 3;
+    t.bits = 8;
+    t.sample_format = SAMPLEFORMAT_UINT;
+    t.west = west;
+    t.north = north;
+    t.lon_step = t.lat_step = step;
+    t.rows_per_strip = h;
+    for (int j = 0; j < h; ++j) {
+      for (int i = 0; i < w; ++i) {
+        const double v = f(north - (j + 0.5) * step, west + (i + 0.5) * step);
+        for (int c = 0; c < 3; ++c) t.values.push_back(std::clamp(std::round(v + 40 * c), 0.0, 255.0));
+      }
+    }
+    const std::string path = Path(name);
+    testing::WriteTestTiff(path, t);
+    return path;
+  }
 
   PyramidBuildOptions Options(const std::string& out) const {
     PyramidBuildOptions o;
@@ -369,14 +394,23 @@ class AddTest : public MosaicTest, public ::testing::WithParamInterface<int> {};
 // Build A B equals build A then add B, byte for byte; tiles B does not touch
 // keep their bytes; adding B again changes nothing.
 TEST_P(AddTest, BuildOfBothEqualsAddingTheSecond) {
-  const int variant = GetParam();  // 0 directory float32, 1 archive, 2 int16
-  const std::string a = Write("a.tif", -40, 40, 80, 60, 1, Plane);
-  const std::string b = Write("b.tif", 5, 15, 10, 10, 0.5,
-                              [](double lat, double lon) { return 5000 + lat - lon; });
+  const int variant = GetParam();  // 0 directory float32, 1 archive, 2 int16, 3 RGB imagery
+  const bool rgb = variant == 3;
+  const auto pattern = [](double lat, double lon) { return 120 + 2 * lat + std::sin(lon); };
+  const std::string a = rgb ? WriteRgb("a.tif", -40, 40, 80, 60, 1, pattern)
+                            : Write("a.tif", -40, 40, 80, 60, 1, Plane);
+  const auto patch = [](double lat, double lon) { return 5000 + lat - lon; };
+  const std::string b =
+      rgb ? WriteRgb("b.tif", 5, 15, 10, 10, 0.5, [](double lat, double) { return 200 - 3 * lat; })
+          : Write("b.tif", 5, 15, 10, 10, 0.5, patch);
   PyramidBuildOptions o = Options(variant == 1 ? "both.sqlite" : "both");
   if (variant == 1) o.store = StoreFormat::kArchive;
   if (variant == 2) {
     o.elevation_type = TileDataType::kInt16;
+    o.encoding = TileEncoding::kPng;
+  }
+  if (rgb) {
+    o.imagery = true;
     o.encoding = TileEncoding::kPng;
   }
   o.max_level = 4;
@@ -420,8 +454,8 @@ TEST_P(AddTest, BuildOfBothEqualsAddingTheSecond) {
   EXPECT_GT(kept, before.size() / 2);
   EXPECT_GT(changed, 0u);
   EXPECT_EQ(r.tiles_kept + r.tiles_written, after.size());
-  // Only the deepest tiles B meets are resampled, int16 too (its tiles hold
-  // the rounded interiors the build used).
+  // Only the deepest tiles B meets are resampled, int16 and RGB too (their
+  // tiles hold the rounded interiors the build used).
   EXPECT_LT(r.resampled, before.size() / 4);
   // Again: nothing changes.
   const AddResult again = AddToPyramid(ao);
@@ -430,7 +464,7 @@ TEST_P(AddTest, BuildOfBothEqualsAddingTheSecond) {
   EXPECT_EQ(Tiles(o.output), after);
 }
 
-INSTANTIATE_TEST_SUITE_P(Stores, AddTest, ::testing::Values(0, 1, 2));
+INSTANTIATE_TEST_SUITE_P(Stores, AddTest, ::testing::Values(0, 1, 2, 3));
 
 TEST_F(MosaicTest, AddRefusesAMissingOrChangedInput) {
   const std::string a = Write("a.tif", -40, 40, 40, 40, 1, Plane);

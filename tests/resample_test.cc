@@ -349,6 +349,41 @@ TEST(LinearToSrgb8, RoundsInSrgbSpace) {
   EXPECT_EQ(LinearToSrgb8(std::nanf("")), 0);
 }
 
+// Each 8-bit code's value encodes back to that code (sRGB and linear), and
+// rounding imagery to codes is idempotent and keeps no data.
+TEST(Rgba8CodeValue, EncodesBackToItsCode) {
+  for (const bool srgb : {false, true}) {
+    std::vector<float> grey;
+    for (int code = 0; code < 256; ++code) {
+      grey.push_back(Rgba8CodeValue(static_cast<std::uint8_t>(code), srgb));
+    }
+    const std::vector<std::uint8_t> rgba = EncodeRgba8(grey, 1, srgb);
+    for (int code = 0; code < 256; ++code) {
+      ASSERT_EQ(rgba[code * 4], code) << srgb;
+      ASSERT_EQ(rgba[code * 4 + 3], 255);
+    }
+    std::vector<float> rgb{0.3f, 0.0f, 1.5f, std::nanf(""), 0.2f, 0.4f, 0.01f, 0.5f, 0.99f};
+    RoundToRgba8Codes(rgb, 3, srgb);
+    EXPECT_TRUE(std::isnan(rgb[3]) && std::isnan(rgb[4]) && std::isnan(rgb[5]));
+    EXPECT_EQ(rgb[2], 1.0f);
+    EXPECT_EQ(rgb[1], 0.0f);
+    const std::vector<std::uint8_t> codes = EncodeRgba8(rgb, 3, srgb);
+    std::vector<float> again = rgb;
+    RoundToRgba8Codes(again, 3, srgb);
+    for (std::size_t i = 0; i < rgb.size(); ++i) {
+      if (!std::isnan(rgb[i])) {
+        EXPECT_EQ(again[i], rgb[i]) << i;
+      }
+    }
+    for (int p = 0; p < 3; ++p) {
+      if (p == 1) continue;
+      for (int c = 0; c < 3; ++c) EXPECT_EQ(rgb[p * 3 + c], Rgba8CodeValue(codes[p * 4 + c], srgb));
+    }
+  }
+  std::vector<float> alpha(4, 0.5f);
+  EXPECT_THROW(RoundToRgba8Codes(alpha, 4, true), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace planet
 

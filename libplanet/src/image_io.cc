@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <utility>
 
@@ -144,6 +145,37 @@ std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channel
   std::vector<std::uint8_t> out(values.size() / channels * 4);
   EncodeRgba8(values, channels, srgb, out.data());
   return out;
+}
+
+float Rgba8CodeValue(std::uint8_t code, bool srgb) {
+  static const std::array<std::array<float, 256>, 2> values = [] {
+    std::array<std::array<float, 256>, 2> v{};
+    for (int k = 0; k < 256; ++k) {
+      v[0][k] = static_cast<float>(k / 255.0);
+      v[1][k] = static_cast<float>(detail::SrgbToLinear(k / 255.0));
+    }
+    return v;
+  }();
+  return values[srgb ? 1 : 0][code];
+}
+
+void RoundToRgba8Codes(std::span<float> values, int channels, bool srgb) {
+  if (channels != 1 && channels != 3) {
+    throw std::invalid_argument("RoundToRgba8Codes: " + std::to_string(channels) +
+                                " channels (1 or 3 only: alpha is not stored exactly)");
+  }
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t i = 0; i + channels <= values.size(); i += channels) {
+    float* p = &values[i];
+    if (p[0] != p[0]) {
+      std::fill_n(p, channels, nan);
+      continue;
+    }
+    for (int c = 0; c < channels; ++c) {
+      const std::uint8_t code = srgb ? EncodeChannel<true>(p[c]) : EncodeChannel<false>(p[c]);
+      p[c] = Rgba8CodeValue(code, srgb);
+    }
+  }
 }
 
 void WriteFloatTiff(const std::string& path, int width, int height, int channels,

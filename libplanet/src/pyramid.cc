@@ -650,14 +650,14 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
   std::mutex progress_mutex;
   std::atomic<std::uint64_t> written{0}, skipped{0};
   const std::size_t interior_floats = static_cast<std::size_t>(n) * n * channels;
-  // Elevation tiles store interiors as they are used: float32 exactly, and
-  // int16 interiors are rounded to their stored values (RoundToStoredValues)
-  // before they feed borders' neighbours' mips and coarser levels. So a tile
-  // read back is the interior the build used: a resume and an add read
-  // tiles back instead of resampling them again.
-  const bool lossless = !imagery;
+  // Tiles that hold their interiors as the build uses them (float32
+  // exactly; int16 and alpha-less imagery rounded to their stored codes
+  // before they feed borders and coarser levels): a tile read back is the
+  // interior the build used, so a resume and an add read tiles back instead
+  // of resampling them again.
+  const bool lossless = TilesHoldInteriors(format, channels);
   auto round_to_stored = [&](std::vector<float>& interior) {
-    if (lossless) RoundToStoredValues(format, interior);
+    if (lossless) RoundToStored(format, channels, c_.srgb, interior);
   };
   auto report = [&](bool resampled) {
     if (!c_.progress) return;
@@ -708,10 +708,7 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
     if (!bytes) return false;
     try {
       const TileImage img = DecodeTile(format, *bytes, "staged tile " + key.ToString());
-      for (int j = 0; j < n; ++j) {
-        std::memcpy(&s.interior[j * static_cast<std::size_t>(n)],
-                    &img.values[(j + b) * static_cast<std::size_t>(size) + b], sizeof(float) * n);
-      }
+      InteriorFromTile(format, channels, c_.srgb, img, s.interior.data());
       return true;
     } catch (const InputError&) {
       return false;
@@ -913,6 +910,39 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
   written_ += written;
   skipped_ += skipped;
   return last_interiors;
+}
+
+bool TilesHoldInteriors(const TileFormat& format, int channels) {
+  return format.type != TileDataType::kRgba8 || channels == 1 || channels == 3;
+}
+
+void RoundToStored(const TileFormat& format, int channels, bool srgb, std::span<float> interior) {
+  if (format.type == TileDataType::kRgba8) {
+    RoundToRgba8Codes(interior, channels, srgb);
+  } else {
+    RoundToStoredValues(format, interior);
+  }
+}
+
+void InteriorFromTile(const TileFormat& format, int channels, bool srgb, const TileImage& tile,
+                      float* interior) {
+  const int n = format.layout.tile_size, b = format.layout.border, size = format.stored_size();
+  if (format.type != TileDataType::kRgba8) {
+    for (int j = 0; j < n; ++j) {
+      std::memcpy(interior + static_cast<std::size_t>(j) * n,
+                  &tile.values[(j + b) * static_cast<std::size_t>(size) + b], sizeof(float) * n);
+    }
+    return;
+  }
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const float* code = &tile.values[((j + b) * static_cast<std::size_t>(size) + b + i) * 4];
+      float* out = interior + (static_cast<std::size_t>(j) * n + i) * channels;
+      for (int c = 0; c < channels; ++c) {
+        out[c] = code[3] == 0 ? kNaN : Rgba8CodeValue(static_cast<std::uint8_t>(code[c]), srgb);
+      }
+    }
+  }
 }
 
 double FinishPyramid(PyramidManifest& m, TileWriter& writer,

@@ -171,6 +171,23 @@ class LevelLoop {
   std::shared_ptr<Clocks> clocks_;
 };
 
+/// Whether tiles of `format` hold exactly the interiors a build of
+/// `channels`-channel interiors used (RoundToStored rounds them so): every
+/// elevation format, and imagery without alpha (1 or 3 channels). A resume
+/// and an add then read such tiles back instead of resampling them.
+bool TilesHoldInteriors(const TileFormat& format, int channels);
+
+/// Rounds an interior (n x n x `channels` floats) to what its stored tile
+/// decodes to (RoundToStoredValues, RoundToRgba8Codes); only for formats
+/// where TilesHoldInteriors.
+void RoundToStored(const TileFormat& format, int channels, bool srgb, std::span<float> interior);
+
+/// The interior of decoded tile `tile` (n x n x `channels` floats, rows top
+/// to bottom) into `interior`: elevation values as they are; imagery codes
+/// as Rgba8CodeValue, alpha 0 as no data. Only where TilesHoldInteriors.
+void InteriorFromTile(const TileFormat& format, int channels, bool srgb, const TileImage& tile,
+                      float* interior);
+
 /// Sets the manifest's value range from `ranges` and finishes the staged
 /// build into `output` (TileWriter::Finish); a directory pyramid then loses
 /// the staged build options (build.json stays in the staging directory

@@ -286,12 +286,12 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
   }
 
   // Changed interiors: the deepest tiles the new inputs meet, and their
-  // ancestors. Elevation tiles hold the interiors the build used (float32
-  // exactly, int16 rounded before use: RoundToStoredValues); imagery's 8-bit
-  // codes do not (a transparent pixel and no data are alike), so for imagery
-  // every tile is made again.
+  // ancestors, where tiles hold the interiors the build used (float32
+  // exactly; int16 and alpha-less imagery rounded before use:
+  // detail::RoundToStored). Imagery with alpha does not (a transparent pixel
+  // and no data are stored alike): there every tile is made again.
   const std::vector<std::vector<TileKey>>& tiles = setup.tiles;
-  const bool lossless = format.type != TileDataType::kRgba8;
+  const bool lossless = detail::TilesHoldInteriors(format, setup.channels);
   std::vector<std::vector<TileKey>> changed(max_level + 1), stored(max_level + 1),
       needed(max_level + 1);
   if (lossless) {
@@ -355,11 +355,11 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
   fs::create_directories(staging);
   auto writer = TileWriter::Create(po.store, format, staging.string(), false);
   const TileStore& old_store = *store;
-  const int n = format.layout.tile_size, b = format.layout.border, size = format.stored_size();
   const int channels = setup.channels;
 
   detail::LevelContext context =
       detail::BuildLevelContext(nullptr, body, mapping, po, setup, *writer, staging);
+  const bool srgb = context.srgb;
   context.known_interior = [&](const TileKey& key, float* interior) {
     if (Contains(changed[key.level()], key)) return false;
     const std::optional<TileImage> img = old_store.ReadTile(key);
@@ -367,11 +367,7 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
       throw InputError("'" + o.pyramid + "' lacks tile " + key.ToString() +
                        " (not a complete pyramid: verify it)");
     }
-    for (int j = 0; j < n; ++j) {
-      std::memcpy(interior + static_cast<std::size_t>(j) * n * channels,
-                  &img->values[((j + b) * static_cast<std::size_t>(size) + b) * channels],
-                  sizeof(float) * n * channels);
-    }
+    detail::InteriorFromTile(format, channels, srgb, *img, interior);
     return true;
   };
   std::uint64_t to_store = 0;

@@ -28,6 +28,21 @@ std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channel
 /// can be reused).
 void EncodeRgba8(std::span<const float> values, int channels, bool srgb, std::uint8_t* out);
 
+/// The value EncodeRgba8 stores as 8-bit code `code`: linear light
+/// SrgbToLinear(code / 255) when `srgb`, else code / 255. EncodeRgba8 of
+/// that value gives `code` back (tested for every code).
+float Rgba8CodeValue(std::uint8_t code, bool srgb);
+
+/// Rounds imagery of 1 or 3 channels (grey, RGB: no alpha) in place to what
+/// EncodeRgba8 stores: each colour the value of its 8-bit code
+/// (Rgba8CodeValue), a pixel whose first channel is NaN (no data) NaN in
+/// every channel. Decoding the encoded pixels (a stored code k as
+/// Rgba8CodeValue(k), alpha 0 as no data) then gives these values exactly;
+/// builds round imagery interiors so before they feed coarser levels.
+/// Throws std::invalid_argument for 2 or 4 channels: with alpha, a
+/// transparent pixel and no data are stored alike.
+void RoundToRgba8Codes(std::span<float> values, int channels, bool srgb);
+
 /// Writes `width` x `height` float32 samples of `channels` channels to a TIFF
 /// (NaN kept as the no-data value), atomically. Throws std::runtime_error
 /// naming the path on failure.
