@@ -6,11 +6,13 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
 #include <set>
 
+#include "pyramid_build.h"
 #include "test_geotiff.h"
 
 namespace planet {
@@ -24,6 +26,39 @@ fs::path TempDir(const std::string& name) {
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
+}
+
+// The manifest's input checksum is zlib's CRC-32 (docs/formats.md), also
+// for a file longer than one of FileCrc32's reads.
+TEST(Pyramid, InputChecksumIsZlibCrc32) {
+  const fs::path d = TempDir("crc");
+  auto crc_of = [&](const std::string& bytes) {
+    const fs::path p = d / "input.bin";
+    std::ofstream(p, std::ios::binary).write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    std::uint64_t size = 0;
+    const std::string crc = detail::FileCrc32(p.string(), &size);
+    EXPECT_EQ(size, bytes.size());
+    return crc;
+  };
+  EXPECT_EQ(crc_of("123456789"), "cbf43926");  // the CRC-32 check value
+  EXPECT_EQ(crc_of(""), "00000000");
+  // 9 MiB + 7 bytes of pseudo-random bytes against a bitwise CRC-32
+  // (reflected polynomial 0xedb88320, initial and final complement).
+  std::string bytes((std::size_t(9) << 20) + 7, '\0');
+  std::uint32_t state = 12345;
+  for (char& c : bytes) {
+    state = state * 1664525u + 1013904223u;
+    c = static_cast<char>(state >> 24);
+  }
+  std::uint32_t crc = 0xffffffffu;
+  for (const char c : bytes) {
+    crc ^= static_cast<unsigned char>(c);
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+  }
+  char want[16];
+  std::snprintf(want, sizeof want, "%08x", static_cast<unsigned>(~crc));
+  EXPECT_EQ(crc_of(bytes), want);
+  fs::remove_all(d);
 }
 
 TEST(Pyramid, ChoosesTheFirstLevelAsFineAsTheInput) {

@@ -3,12 +3,13 @@
 #include "planet/pyramid.h"
 
 #include <fcntl.h>
+#include <libdeflate.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -249,21 +250,30 @@ class ParentLevel {
   std::vector<std::vector<float>> spare_;
 };
 
+// The zlib CRC-32 of a file's bytes, as 8 hex digits, and its size. Read
+// in 4 MiB pieces and checksummed with libdeflate's CRC-32 (the same
+// polynomial and value as zlib's crc32, several times faster: PCLMULQDQ).
 std::string Crc32OfFile(const std::string& path, std::uint64_t* size) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw InputError("cannot read '" + path + "'");
-  std::vector<char> buf(std::size_t(1) << 20);
-  uLong crc = crc32(0, nullptr, 0);
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw InputError("cannot read '" + path + "'");
+  std::vector<unsigned char> buf(std::size_t(4) << 20);
+  std::uint32_t crc = 0;
   *size = 0;
-  while (in) {
-    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    const std::streamsize n = in.gcount();
-    if (n <= 0) break;
-    crc = crc32_z(crc, reinterpret_cast<const Bytef*>(buf.data()), static_cast<std::size_t>(n));
+  for (;;) {
+    const ssize_t n = ::read(fd, buf.data(), buf.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int e = errno;
+      ::close(fd);
+      throw InputError("cannot read '" + path + "': " + std::strerror(e));
+    }
+    if (n == 0) break;
+    crc = libdeflate_crc32(crc, buf.data(), static_cast<std::size_t>(n));
     *size += static_cast<std::uint64_t>(n);
   }
+  ::close(fd);
   char hex[16];
-  std::snprintf(hex, sizeof hex, "%08lx", static_cast<unsigned long>(crc));
+  std::snprintf(hex, sizeof hex, "%08x", static_cast<unsigned>(crc));
   return hex;
 }
 

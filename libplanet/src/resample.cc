@@ -621,11 +621,25 @@ class Sampler {
     }
   }
 
+  // What the fast paths' taps need of the decoder, copied into a local of
+  // each run (so that the compiler keeps it in registers: through d_ it
+  // would reload it after every store to a float output).
+  struct TapDecoder {
+    const float* lut;
+    const float* alpha_lut;
+    bool float_nodata;
+    float nodata_f, scale, offset;
+  };
+  TapDecoder TapsOfDecoder() const {
+    return {d_.lut, d_.alpha_lut, d_.float_nodata, d_.nodata_f, d_.scale, d_.offset};
+  }
+
   template <ResampleFilter F, Taps K, bool kCheck>
   void Run(const double* xs, const double* ys, int n, float* out) {
+    const TapDecoder t = TapsOfDecoder();
     for (int i = 0; i < n; ++i) {
       float v[NC];
-      const bool valid = Point<F, K, kCheck>(xs[i], ys[i], v);
+      const bool valid = Point<F, K, kCheck>(t, xs[i], ys[i], v);
       Store(valid, v, out + static_cast<std::size_t>(i) * NC);
     }
   }
@@ -633,14 +647,24 @@ class Sampler {
   template <ResampleFilter F, Taps K, bool kCheck>
   void Mean(double x, double y, double ax, double ay, double bx, double by, int na, int nb,
             float* out) {
+    const TapDecoder t = TapsOfDecoder();
     double acc[NC] = {};
     int count = 0;
+    // The samples' offsets along a (fractions of the footprint), once per
+    // footprint rather than once per sample (a division each).
+    // (More samples than the table holds are computed as they come.)
+    double fas[kFootprintTable];
+    const bool table = na <= kFootprintTable;
+    if (table) {
+      for (int a = 0; a < na; ++a) fas[a] = (a + 0.5) / na - 0.5;
+    }
     for (int b = 0; b < nb; ++b) {
       const double fb = (b + 0.5) / nb - 0.5;
+      const double rx = fb * bx, ry = fb * by;
       for (int a = 0; a < na; ++a) {
-        const double fa = (a + 0.5) / na - 0.5;
+        const double fa = table ? fas[a] : (a + 0.5) / na - 0.5;
         float sub[NC];
-        if (!Point<F, K, kCheck>(x + fa * ax + fb * bx, y + fa * ay + fb * by, sub)) continue;
+        if (!Point<F, K, kCheck>(t, x + fa * ax + rx, y + fa * ay + ry, sub)) continue;
         for (int c = 0; c < NC; ++c) acc[c] += sub[c];
         ++count;
       }
@@ -650,6 +674,9 @@ class Sampler {
     Store(count > 0, value, out);
     last_valid_ = count;
   }
+
+  // Footprint sample offsets Mean keeps in a table (the CLI's cap, 64).
+  static constexpr int kFootprintTable = 64;
 
   // Bytes of one sample as blocks store them for taps K.
   template <Taps K>
@@ -688,25 +715,25 @@ class Sampler {
   // The value of channel c of the pixel whose bytes start at p, and whether
   // the raw sample is the (one-channel float) nodata value.
   template <Taps K>
-  [[gnu::always_inline]] float Tap(const unsigned char* p, int c) const {
+  [[gnu::always_inline]] static float Tap(const TapDecoder& t, const unsigned char* p, int c) {
     if constexpr (K == Taps::kLut8) {
-      return (kAlpha && c == NC - 1) ? d_.alpha_lut[p[c]] : d_.lut[p[c]];
+      return (kAlpha && c == NC - 1) ? t.alpha_lut[p[c]] : t.lut[p[c]];
     } else if constexpr (K == Taps::kLut16) {
       std::uint16_t code;
       std::memcpy(&code, p + 2 * c, 2);
-      return (kAlpha && c == NC - 1) ? d_.alpha_lut[code] : d_.lut[code];
+      return (kAlpha && c == NC - 1) ? t.alpha_lut[code] : t.lut[code];
     } else {
       float r;
       std::memcpy(&r, p + 4 * c, 4);
-      if (d_.float_nodata && r == d_.nodata_f) return std::numeric_limits<float>::quiet_NaN();
-      return r * d_.scale + d_.offset;
+      if (t.float_nodata && r == t.nodata_f) return std::numeric_limits<float>::quiet_NaN();
+      return r * t.scale + t.offset;
     }
   }
   // Decodes a pixel (as PixelDecoder::DecodeN does, for the cases the fast
   // paths take); false if not valid.
   template <Taps K, bool kCheck>
-  [[gnu::always_inline]] bool Decode(const unsigned char* p, float* v) const {
-    for (int c = 0; c < NC; ++c) v[c] = Tap<K>(p, c);
+  [[gnu::always_inline]] static bool Decode(const TapDecoder& t, const unsigned char* p, float* v) {
+    for (int c = 0; c < NC; ++c) v[c] = Tap<K>(t, p, c);
     if constexpr (kCheck) {
       bool valid = true;
       for (int c = 0; c < NC; ++c) valid = valid && v[c] - v[c] == 0;  // finite
@@ -720,7 +747,7 @@ class Sampler {
 
   // The point filter F at (x, y).
   template <ResampleFilter F, Taps K, bool kCheck>
-  [[gnu::always_inline]] bool Point(double x, double y, float* out) {
+  [[gnu::always_inline]] bool Point(const TapDecoder& t, double x, double y, float* out) {
     if constexpr (K == Taps::kGeneral) {
       return Sample(x, y, out);
     } else if constexpr (F == ResampleFilter::kNearest) {
@@ -729,7 +756,7 @@ class Sampler {
         if (!InRaster(i, j, 0)) return Sample(x, y, out);
         Enter(i, j);
       }
-      return Decode<K, kCheck>(InCurrent<K>(i, j), out);
+      return Decode<K, kCheck>(t, InCurrent<K>(i, j), out);
     } else {
       const double fx = x - 0.5, fy = y - 0.5;
       const int ix = FloorInt(fx), iy = FloorInt(fy);
@@ -756,14 +783,14 @@ class Sampler {
       } else {
         return Sample(x, y, out);
       }
-      float t[4][NC];
+      float tap[4][NC];
       for (int k = 0; k < 4; ++k) {
-        if (!Decode<K, kCheck>(p[k], t[k])) return Sample(x, y, out);
+        if (!Decode<K, kCheck>(t, p[k], tap[k])) return Sample(x, y, out);
       }
       const float wx = static_cast<float>(fx - ix), wy = static_cast<float>(fy - iy);
       for (int c = 0; c < NC; ++c) {
-        const float top = t[0][c] + wx * (t[1][c] - t[0][c]);
-        const float bottom = t[2][c] + wx * (t[3][c] - t[2][c]);
+        const float top = tap[0][c] + wx * (tap[1][c] - tap[0][c]);
+        const float bottom = tap[2][c] + wx * (tap[3][c] - tap[2][c]);
         out[c] = top + wy * (bottom - top);
       }
       return true;
