@@ -198,6 +198,13 @@ TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
     EXPECT_EQ(r.err, intro + module + ": " + why + "\n");
     EXPECT_FALSE(fs::exists(Path("p")));
   }
+  // An uncompressed TIFF is read in place, through libtiff alone: no module
+  // needed (etopo5.tif above is deflate-compressed: OpenImageIO decodes it).
+  const CommandResult g = testing::RunProgram(
+      PLANET_TILE_PATH, {"build", kBad + "/good.tif", "-o", Path("g"), "--tile-size", "64"}, "",
+      [&] { setenv("PLANET_OIIO_MODULE", Path("missing.so").c_str(), 1); });
+  EXPECT_EQ(g.status, 0) << g.err;
+  EXPECT_TRUE(fs::exists(Path("g") + "/manifest.json"));
   // Commands that read no image do not need the module.
   const CommandResult q = testing::RunProgram(
       PLANET_TILE_PATH, {"query", "--lat", "46.55", "--lon", "7.98", "--level", "12"}, "",

@@ -26,16 +26,6 @@ struct GtifCloser {
   void operator()(GTIF* g) const { GTIFFree(g); }
 };
 
-// libtiff prints warnings and errors to stderr by default; the caller turns
-// failures into one InputError instead.
-void SilenceLibtiff() {
-  static const bool once = [] {
-    TIFFSetWarningHandler(nullptr);
-    TIFFSetErrorHandler(nullptr);
-    return true;
-  }();
-  (void)once;
-}
 
 std::optional<unsigned short> ShortKey(GTIF* g, geokey_t key) {
   unsigned short v = 0;
@@ -138,6 +128,15 @@ constexpr ExpectedTag kExpectedTags[] = {
 };
 
 }  // namespace
+
+void SilenceLibtiff() {
+  static const bool once = [] {
+    TIFFSetWarningHandler(nullptr);
+    TIFFSetErrorHandler(nullptr);
+    return true;
+  }();
+  (void)once;
+}
 
 TiffDirectoryScan ScanTiffDirectory(const std::string& path) {
   TiffDirectoryScan scan;

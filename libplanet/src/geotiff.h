@@ -23,6 +23,10 @@ struct TiffDirectoryScan {
   std::uint64_t width = 0, height = 0;  ///< ImageWidth, ImageLength (0 if absent)
 };
 
+/// Turns off libtiff's printing of warnings and errors to stderr (once, for
+/// the process): libplanet turns failures into one InputError instead.
+void SilenceLibtiff();
+
 /// Reads the first image directory of the TIFF at `path` byte by byte
 /// (classic TIFF and BigTIFF, either byte order), before libtiff and
 /// OpenImageIO see it, because both silently skip a tag of the wrong type

@@ -147,34 +147,58 @@ std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channel
   return out;
 }
 
-float Rgba8CodeValue(std::uint8_t code, bool srgb) {
-  static const std::array<std::array<float, 256>, 2> values = [] {
-    std::array<std::array<float, 256>, 2> v{};
-    for (int k = 0; k < 256; ++k) {
-      v[0][k] = static_cast<float>(k / 255.0);
-      v[1][k] = static_cast<float>(detail::SrgbToLinear(k / 255.0));
+namespace {
+
+// Each 8-bit code's value: [0] code / 255, [1] sRGB decoded to linear light.
+const std::array<std::array<float, 256>, 2> kCodeValues = [] {
+  std::array<std::array<float, 256>, 2> v{};
+  for (int k = 0; k < 256; ++k) {
+    v[0][k] = static_cast<float>(k / 255.0);
+    v[1][k] = static_cast<float>(detail::SrgbToLinear(k / 255.0));
+  }
+  return v;
+}();
+
+// RoundToRgba8Codes for NC (1 or 3) channels; `rgba`, if not null, gets
+// the pixels' RGBA8 codes as EncodeRgba8 writes them.
+template <int NC, bool kSrgb>
+void RoundAs(float* values, std::size_t n, std::uint8_t* rgba) {
+  const float* table = kCodeValues[kSrgb ? 1 : 0].data();
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (std::size_t i = 0; i < n; ++i) {
+    float* p = values + i * NC;
+    std::uint8_t code[3];
+    if (p[0] != p[0]) {
+      for (int c = 0; c < NC; ++c) p[c] = nan;
+      if (rgba) std::fill_n(rgba + i * 4, 4, std::uint8_t{0});
+      continue;
     }
-    return v;
-  }();
-  return values[srgb ? 1 : 0][code];
+    for (int c = 0; c < NC; ++c) {
+      code[c] = EncodeChannel<kSrgb>(p[c]);
+      p[c] = table[code[c]];
+    }
+    if (rgba) {
+      std::uint8_t* q = rgba + i * 4;
+      for (int c = 0; c < 3; ++c) q[c] = code[NC == 1 ? 0 : c];
+      q[3] = 255;
+    }
+  }
 }
 
-void RoundToRgba8Codes(std::span<float> values, int channels, bool srgb) {
+}  // namespace
+
+float Rgba8CodeValue(std::uint8_t code, bool srgb) { return kCodeValues[srgb ? 1 : 0][code]; }
+
+void RoundToRgba8Codes(std::span<float> values, int channels, bool srgb, std::uint8_t* rgba) {
   if (channels != 1 && channels != 3) {
     throw std::invalid_argument("RoundToRgba8Codes: " + std::to_string(channels) +
                                 " channels (1 or 3 only: alpha is not stored exactly)");
   }
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (std::size_t i = 0; i + channels <= values.size(); i += channels) {
-    float* p = &values[i];
-    if (p[0] != p[0]) {
-      std::fill_n(p, channels, nan);
-      continue;
-    }
-    for (int c = 0; c < channels; ++c) {
-      const std::uint8_t code = srgb ? EncodeChannel<true>(p[c]) : EncodeChannel<false>(p[c]);
-      p[c] = Rgba8CodeValue(code, srgb);
-    }
+  const std::size_t n = values.size() / channels;
+  if (channels == 1) {
+    srgb ? RoundAs<1, true>(values.data(), n, rgba) : RoundAs<1, false>(values.data(), n, rgba);
+  } else {
+    srgb ? RoundAs<3, true>(values.data(), n, rgba) : RoundAs<3, false>(values.data(), n, rgba);
   }
 }
 

@@ -666,8 +666,11 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
   // interior the build used, so a resume and an add read tiles back instead
   // of resampling them again.
   const bool lossless = TilesHoldInteriors(format, channels);
-  auto round_to_stored = [&](std::vector<float>& interior) {
-    if (lossless) RoundToStored(format, channels, c_.srgb, interior);
+  // Elevation: rounded where resampled or assembled (tiles read back are
+  // rounded already). Imagery is rounded where every interior is final,
+  // with its RGBA8 codes kept for the encoding (see below).
+  auto round_to_stored = [&](std::span<float> values) {
+    if (lossless && !imagery) RoundToStoredValues(format, values);
   };
   auto report = [&](bool resampled) {
     if (!c_.progress) return;
@@ -684,6 +687,9 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
   // Per-worker scratch, reused (first touches of fresh memory are slow).
   struct Scratch {
     std::vector<float> interior, child, tile, edges;
+    // Imagery that tiles hold exactly: the interior's RGBA8 codes (n x n x 4)
+    // and the stored tile's (size x size x 4).
+    std::vector<std::uint8_t> codes, rgba;
     // Edge strips of the tile in hand's neighbours (at most 8), buffers
     // reused.
     struct Neighbour {
@@ -700,6 +706,10 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
     s.interior.resize(interior_floats);
     s.tile.resize(static_cast<std::size_t>(size) * size * channels);
     s.edges.resize(edge_layout.floats());
+    if (imagery && lossless) {
+      s.codes.resize(static_cast<std::size_t>(n) * n * 4);
+      s.rgba.resize(static_cast<std::size_t>(size) * size * 4);
+    }
   }
   // The pixels of a tile's interior that neighbours' borders copy (its
   // edge strips), as rectangles of its grid.
@@ -753,9 +763,10 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
           ResamplePixels(*c_.source, *c_.body, *c_.mapping, tile_grid(key), one_thread, edge_rects,
                          s.interior.data());
         }
-        round_to_stored(s.interior);
       }
       edge_layout.Pack(s.interior.data(), s.edges.data());
+      // What borders copy: the edge strips as stored.
+      if (lossless) RoundToStored(format, channels, c_.srgb, s.edges);
       edges->Write(k, s.edges.data());
       clk.resample.Add(t0);
     });
@@ -769,7 +780,8 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
       if (!first.HasParent(k)) return;
       const auto t0 = Clock::now();
       finer->Read(k, s.child.data());
-      round_to_stored(s.child);  // a partition's unit level may be assembled, not yet rounded
+      // A partition's unit level may be assembled, not yet rounded.
+      if (lossless) RoundToStored(format, channels, c_.srgb, s.child);
       first.Add(k, (*finer_keys)[k], s.child.data(), s.edges);
       clk.mip.Add(t0);
     });
@@ -823,6 +835,9 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
         round_to_stored(s.interior);  // assembled from the finer level
       }
       if (!needed) return;
+      if (lossless && imagery) {
+        RoundToRgba8Codes(s.interior, channels, c_.srgb, s.codes.data());
+      }
       if (parents) {
         t0 = Clock::now();
         parents->Add(k, key, s.interior.data(), s.edges);
@@ -878,7 +893,25 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
         ++skipped;
       } else {
         EncodedTile enc;
-        if (imagery) {
+        if (imagery && lossless) {
+          // The interior's codes are those rounding kept; the border's are
+          // encoded here.
+          const std::size_t cs = static_cast<std::size_t>(channels);
+          for (int j = 0; j < size; ++j) {
+            const float* row = &s.tile[static_cast<std::size_t>(j) * size * cs];
+            std::uint8_t* out = &s.rgba[static_cast<std::size_t>(j) * size * 4];
+            if (j < b || j >= n + b) {
+              EncodeRgba8(std::span<const float>(row, size * cs), channels, c_.srgb, out);
+              continue;
+            }
+            EncodeRgba8(std::span<const float>(row, b * cs), channels, c_.srgb, out);
+            std::memcpy(out + b * 4, &s.codes[static_cast<std::size_t>(j - b) * n * 4],
+                        static_cast<std::size_t>(n) * 4);
+            EncodeRgba8(std::span<const float>(row + (n + b) * cs, b * cs), channels, c_.srgb,
+                        out + (n + b) * 4);
+          }
+          enc = EncodeImageryTile(format, s.rgba);
+        } else if (imagery) {
           const std::vector<std::uint8_t> rgba = EncodeRgba8(s.tile, channels, c_.srgb);
           enc = EncodeImageryTile(format, rgba);
         } else {

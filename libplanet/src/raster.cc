@@ -43,6 +43,17 @@ std::string UnusableSize(const std::string& path, Int width, Int height) {
 // sRGB transfer function, decoded to linear light.
 float SrgbToLinear(float c) { return static_cast<float>(detail::SrgbToLinear(c)); }
 
+// The side of a raster's cache blocks: 256 pixels, or the file's tile size
+// where that is larger, square and a power of two, so that one block is
+// whole tiles (a power of two always, so that pixel -> block is a shift).
+int BlockSizeFor(bool tiled, int tile_width, int tile_height) {
+  if (tiled && tile_width == tile_height && tile_width > 256 &&
+      std::has_single_bit(static_cast<unsigned>(tile_width))) {
+    return tile_width;
+  }
+  return 256;
+}
+
 // The pixels of an uncompressed TIFF, read in place: the file mapped into
 // memory (so that blocks cost neither a copy nor fresh memory, whose first
 // touch is slow), and where each block's pixels start.
@@ -59,6 +70,67 @@ class MappedPixels {
   // of spec's sample type in native byte order, minisblack or RGB, tiles of
   // block x block pixels or strips that follow each other in the file, all
   // inside it); null otherwise.
+  // When `path` is a TIFF whose pixels Map can read in place: what
+  // OpenImageIO would report of it (from libtiff's reading of its
+  // directory) in `info`, and the mapping, so that OpenImageIO need not be
+  // loaded for it at all. Null otherwise.
+  static std::shared_ptr<const MappedPixels> Probe(const std::string& path,
+                                                   detail::OiioImageInfo* info) {
+    detail::SilenceLibtiff();
+    std::uint16_t bits = 0, format = SAMPLEFORMAT_UINT, spp = 0;
+    std::uint32_t w = 0, h = 0, tw = 0, th = 0;
+    bool tiled = false;
+    {
+      struct TiffCloser {
+        void operator()(TIFF* t) const { TIFFClose(t); }
+      };
+      std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(path.c_str(), "rm"));
+      if (!tif) return nullptr;
+      TIFF* t = tif.get();
+      TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
+      TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
+      TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &spp);
+      TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w);
+      TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h);
+      tiled = TIFFIsTiled(t);
+      if (tiled) {
+        TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
+        TIFFGetField(t, TIFFTAG_TILELENGTH, &th);
+      }
+    }
+    detail::OiioType type = detail::OiioType::kOther;
+    if (bits == 8 && format == SAMPLEFORMAT_UINT) type = detail::OiioType::kUInt8;
+    if (bits == 16 && format == SAMPLEFORMAT_UINT) type = detail::OiioType::kUInt16;
+    if (bits == 16 && format == SAMPLEFORMAT_INT) type = detail::OiioType::kInt16;
+    if (bits == 32 && format == SAMPLEFORMAT_IEEEFP) type = detail::OiioType::kFloat32;
+    if (type == detail::OiioType::kOther || spp < 1 || spp > 4 || w < 1 || h < 1 ||
+        w > static_cast<std::uint32_t>(kMaxSide) || h > static_cast<std::uint32_t>(kMaxSide)) {
+      return nullptr;
+    }
+    RasterSpec spec;
+    spec.width = static_cast<int>(w);
+    spec.height = static_cast<int>(h);
+    spec.channels = spp;
+    spec.type = type == detail::OiioType::kUInt8    ? SampleType::kUInt8
+                : type == detail::OiioType::kUInt16 ? SampleType::kUInt16
+                : type == detail::OiioType::kInt16  ? SampleType::kInt16
+                                                    : SampleType::kFloat32;
+    const int block = BlockSizeFor(tiled, static_cast<int>(tw), static_cast<int>(th));
+    std::shared_ptr<const MappedPixels> mapped = Map(path, spec, block);
+    if (!mapped) return nullptr;
+    info->format = "tiff";
+    info->width = spec.width;
+    info->height = spec.height;
+    info->channels = spec.channels;
+    info->type = type;
+    info->type_name = SampleTypeName(spec.type);
+    info->mixed_types = false;
+    info->tile_width = tiled ? static_cast<int>(tw) : 0;
+    info->tile_height = tiled ? static_cast<int>(th) : 0;
+    info->tile_depth = tiled ? 1 : 0;
+    return mapped;
+  }
+
   static std::shared_ptr<const MappedPixels> Map(const std::string& path, const RasterSpec& spec,
                                                  int block) {
     if (spec.type == SampleType::kFloat64) return nullptr;
@@ -349,16 +421,23 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
     tiff_magic = n == 4 && (std::memcmp(magic, "II*\0", 4) == 0 || std::memcmp(magic, "MM\0*", 4) == 0 ||
                             std::memcmp(magic, "II+\0", 4) == 0 || std::memcmp(magic, "MM\0+", 4) == 0);
   }
-  const detail::OiioApi& oiio = detail::Oiio();
+  // An uncompressed TIFF whose pixels are read in place needs nothing of
+  // OpenImageIO (whose module costs 0.45 s of libraries to load): libtiff
+  // describes it. Every other file is opened through OpenImageIO.
   detail::OiioImageInfo s;
-  std::string why;
-  impl.input.reset(oiio.open(path.c_str(), tiff_magic ? "tiff" : nullptr, &s, &why));
-  if (!impl.input && tiff_magic) {
-    throw InputError(Quote(path) + ": corrupt or truncated TIFF file: its directory cannot be read");
-  }
-  if (!impl.input) {
-    if (why.empty()) why = "unknown format";
-    throw InputError(Quote(path) + ": not an image that can be read (" + why + ")");
+  const std::shared_ptr<const MappedPixels> premapped =
+      tiff_magic ? MappedPixels::Probe(path, &s) : nullptr;
+  if (!premapped) {
+    const detail::OiioApi& oiio = detail::Oiio();
+    std::string why;
+    impl.input.reset(oiio.open(path.c_str(), tiff_magic ? "tiff" : nullptr, &s, &why));
+    if (!impl.input && tiff_magic) {
+      throw InputError(Quote(path) + ": corrupt or truncated TIFF file: its directory cannot be read");
+    }
+    if (!impl.input) {
+      if (why.empty()) why = "unknown format";
+      throw InputError(Quote(path) + ": not an image that can be read (" + why + ")");
+    }
   }
   RasterSpec& spec = source->spec_;
   spec.path = path;
@@ -473,16 +552,10 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   d.scale = static_cast<float>(spec.scale);
   d.offset = static_cast<float>(spec.offset);
 
-  // Blocks: 256 pixels a side, or the file's tile size where that is larger
-  // and square, so that one block is whole tiles.
-  // Always a power of two, so that pixel -> block is a shift.
-  source->block_size_ = 256;
-  if (spec.tiled && spec.tile_width == spec.tile_height && spec.tile_width > 256 &&
-      std::has_single_bit(static_cast<unsigned>(spec.tile_width))) {
-    source->block_size_ = spec.tile_width;
-  }
+  // Blocks: see BlockSizeFor.
+  source->block_size_ = BlockSizeFor(spec.tiled, spec.tile_width, spec.tile_height);
   if (spec.format == "tiff") {
-    impl.mapped = MappedPixels::Map(path, spec, source->block_size_);
+    impl.mapped = premapped ? premapped : MappedPixels::Map(path, spec, source->block_size_);
     if (impl.mapped) impl.budget = std::min(impl.budget, kMappedCacheBytes);
     if (impl.mapped && !impl.mapped->tiled()) {
       impl.bands.resize((spec.height + source->block_size_ - 1) / source->block_size_);

@@ -39,9 +39,12 @@ float Rgba8CodeValue(std::uint8_t code, bool srgb);
 /// every channel. Decoding the encoded pixels (a stored code k as
 /// Rgba8CodeValue(k), alpha 0 as no data) then gives these values exactly;
 /// builds round imagery interiors so before they feed coarser levels.
-/// Throws std::invalid_argument for 2 or 4 channels: with alpha, a
-/// transparent pixel and no data are stored alike.
-void RoundToRgba8Codes(std::span<float> values, int channels, bool srgb);
+/// When `rgba` is not null it gets the pixels' RGBA8 codes, as EncodeRgba8
+/// of the rounded values writes them (4 bytes a pixel). Throws
+/// std::invalid_argument for 2 or 4 channels: with alpha, a transparent
+/// pixel and no data are stored alike.
+void RoundToRgba8Codes(std::span<float> values, int channels, bool srgb,
+                       std::uint8_t* rgba = nullptr);
 
 /// Writes `width` x `height` float32 samples of `channels` channels to a TIFF
 /// (NaN kept as the no-data value), atomically. Throws std::runtime_error
