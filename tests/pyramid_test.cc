@@ -206,6 +206,17 @@ class SmallBuild : public ::testing::Test {
     testing::WriteTestTiff(input_, tif);
   }
   void TearDown() override { fs::remove_all(dir_); }
+  // An int16 PNG build of the input: 64-pixel tiles, border 2.
+  PyramidBuildOptions Int16Options(int max_level, double scale) const {
+    PyramidBuildOptions o;
+    o.layout = {64, 2};
+    o.max_level = max_level;
+    o.elevation_type = TileDataType::kInt16;
+    o.encoding = TileEncoding::kPng;
+    o.scale = scale;
+    o.input_path = input_;
+    return o;
+  }
   fs::path dir_;
   std::string input_;
 };
@@ -287,14 +298,8 @@ TEST_F(SmallBuild, MipsAreNodataAwareBoxFiltersAndBordersMatch) {
 
 TEST_F(SmallBuild, ThreadCountAndResumeDoNotChangeTheArchive) {
   auto src = RasterSource::Open(input_);
-  PyramidBuildOptions o;
+  PyramidBuildOptions o = Int16Options(3, 0.5);
   o.store = StoreFormat::kArchive;
-  o.layout = {64, 2};
-  o.max_level = 3;
-  o.elevation_type = TileDataType::kInt16;
-  o.encoding = TileEncoding::kPng;
-  o.scale = 0.5;
-  o.input_path = input_;
   o.memory_budget = 1;  // interiors in temporary files
   auto build = [&](const std::string& name, int threads) {
     o.output = (dir_ / name).string();
@@ -418,13 +423,7 @@ TEST(Pyramid, ImageryMipsAverageInLinearLight) {
 // float32 ones are, and still ends with the uninterrupted build's bytes.
 TEST_F(SmallBuild, Int16ResumeReadsStagedTilesToTheSameBytes) {
   auto src = RasterSource::Open(input_);
-  PyramidBuildOptions o;
-  o.layout = {64, 2};
-  o.max_level = 4;
-  o.elevation_type = TileDataType::kInt16;
-  o.encoding = TileEncoding::kPng;
-  o.scale = 0.25;
-  o.input_path = input_;
+  PyramidBuildOptions o = Int16Options(4, 0.25);
   o.threads = 2;
   o.output = (dir_ / "whole").string();
   BuildPyramid(*src, Body(), Mapping(MappingMethod::kQsc), o);
