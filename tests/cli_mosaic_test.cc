@@ -152,17 +152,8 @@ TEST_F(CliMosaic, BadInputsGetOneClearMessage) {
   expect({"build", "--inputs", Path("empty.txt"), "-o", Path("p")}, 2,
          "--inputs: the list file '" + Path("empty.txt") + "' lists no inputs");
   expect({"build", "-o", Path("p")}, 2, "no inputs: give input files or --inputs LIST");
-  testing::TestTiff rgb;
-  rgb.width = rgb.height = 4;
-  rgb.channels = 3;
-  rgb.bits = 8;
-  rgb.sample_format = SAMPLEFORMAT_UINT;
-  rgb.west = 0;
-  rgb.north = 10;
-  rgb.lon_step = rgb.lat_step = 1;
-  rgb.values.assign(4 * 4 * 3, 100);
   const std::string imagery = Path("rgb.tif");
-  testing::WriteTestTiff(imagery, rgb);
+  testing::WriteTestTiff(imagery, testing::RgbTestTiff(4, 4, 0, 10, 1));
   std::string mixed = "'";
   mixed += imagery;
   mixed += "' is imagery but '";

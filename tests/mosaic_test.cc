@@ -115,16 +115,9 @@ class MosaicTest : public TempDirTest {
   // f(lat, lon) + 40 c, clamped to 0..255.
   std::string WriteRgb(const std::string& name, double west, double north, int w, int h,
                        double step, const std::function<double(double, double)>& f) {
-    testing::TestTiff t;
-    t.width = w;
-    t.height = h;
-    t.channels = 3;
-    t.bits = 8;
-    t.sample_format = SAMPLEFORMAT_UINT;
-    t.west = west;
-    t.north = north;
-    t.lon_step = t.lat_step = step;
+    testing::TestTiff t = testing::RgbTestTiff(w, h, west, north, step);
     t.rows_per_strip = h;
+    t.values.clear();
     for (int j = 0; j < h; ++j) {
       for (int i = 0; i < w; ++i) {
         const double v = f(north - (j + 0.5) * step, west + (i + 0.5) * step);
@@ -205,17 +198,8 @@ TEST_F(MosaicTest, LaterInputsWinAndNodataShowsTheOneBeneath) {
 
 TEST_F(MosaicTest, InputsMustBeOfOneKind) {
   const std::string elevation = Write("e.tif", 0, 10, 4, 4, 1, Plane);
-  testing::TestTiff rgb;
-  rgb.width = rgb.height = 4;
-  rgb.channels = 3;
-  rgb.bits = 8;
-  rgb.sample_format = SAMPLEFORMAT_UINT;
-  rgb.west = 0;
-  rgb.north = 10;
-  rgb.lon_step = rgb.lat_step = 1;
-  rgb.values.assign(4 * 4 * 3, 100);
   const std::string imagery = Path("rgb.tif");
-  testing::WriteTestTiff(imagery, rgb);
+  testing::WriteTestTiff(imagery, testing::RgbTestTiff(4, 4, 0, 10, 1));
   try {
     RasterMosaic::Open({{elevation}, {imagery}});
     FAIL();

@@ -36,6 +36,23 @@ struct TestTiff {
   const char* mode = "w";         ///< libtiff's open mode: "wb" big-endian, "w8" BigTIFF
 };
 
+/// An 8-bit RGB raster of w x h pixels from (west, north) at `step` degrees
+/// a pixel, every sample `value` (replace `values` for a pattern).
+inline TestTiff RgbTestTiff(int w, int h, double west, double north, double step,
+                            double value = 100) {
+  TestTiff t;
+  t.width = w;
+  t.height = h;
+  t.channels = 3;
+  t.bits = 8;
+  t.sample_format = SAMPLEFORMAT_UINT;
+  t.west = west;
+  t.north = north;
+  t.lon_step = t.lat_step = step;
+  t.values.assign(static_cast<std::size_t>(w) * h * 3, value);
+  return t;
+}
+
 inline void WriteTestTiff(const std::string& path, const TestTiff& t) {
   TIFF* tif = XTIFFOpen(path.c_str(), t.mode);
   if (!tif) throw std::runtime_error("cannot write " + path);
