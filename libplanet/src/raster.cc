@@ -65,11 +65,6 @@ class MappedPixels {
   MappedPixels(const MappedPixels&) = delete;
   MappedPixels& operator=(const MappedPixels&) = delete;
 
-  // The layout of `path` when its pixels can be read in place as blocks of
-  // `block` pixels a side (uncompressed, one plane of interleaved channels
-  // of spec's sample type in native byte order, minisblack or RGB, tiles of
-  // block x block pixels or strips that follow each other in the file, all
-  // inside it); null otherwise.
   // When `path` is a TIFF whose pixels Map can read in place: what
   // OpenImageIO would report of it (from libtiff's reading of its
   // directory) in `info`, and the mapping, so that OpenImageIO need not be
@@ -77,26 +72,20 @@ class MappedPixels {
   static std::shared_ptr<const MappedPixels> Probe(const std::string& path,
                                                    detail::OiioImageInfo* info) {
     detail::SilenceLibtiff();
+    const TiffHandle tif(TIFFOpen(path.c_str(), "rm"));  // m: no libtiff map
+    if (!tif) return nullptr;
+    TIFF* t = tif.get();
     std::uint16_t bits = 0, format = SAMPLEFORMAT_UINT, spp = 0;
     std::uint32_t w = 0, h = 0, tw = 0, th = 0;
-    bool tiled = false;
-    {
-      struct TiffCloser {
-        void operator()(TIFF* t) const { TIFFClose(t); }
-      };
-      std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(path.c_str(), "rm"));
-      if (!tif) return nullptr;
-      TIFF* t = tif.get();
-      TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
-      TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
-      TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &spp);
-      TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w);
-      TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h);
-      tiled = TIFFIsTiled(t);
-      if (tiled) {
-        TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
-        TIFFGetField(t, TIFFTAG_TILELENGTH, &th);
-      }
+    TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
+    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
+    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &spp);
+    TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w);
+    TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h);
+    const bool tiled = TIFFIsTiled(t);
+    if (tiled) {
+      TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
+      TIFFGetField(t, TIFFTAG_TILELENGTH, &th);
     }
     detail::OiioType type = detail::OiioType::kOther;
     if (bits == 8 && format == SAMPLEFORMAT_UINT) type = detail::OiioType::kUInt8;
@@ -116,7 +105,7 @@ class MappedPixels {
                 : type == detail::OiioType::kInt16  ? SampleType::kInt16
                                                     : SampleType::kFloat32;
     const int block = BlockSizeFor(tiled, static_cast<int>(tw), static_cast<int>(th));
-    std::shared_ptr<const MappedPixels> mapped = Map(path, spec, block);
+    std::shared_ptr<const MappedPixels> mapped = MapOpen(t, path, spec, block);
     if (!mapped) return nullptr;
     info->format = "tiff";
     info->width = spec.width;
@@ -131,15 +120,28 @@ class MappedPixels {
     return mapped;
   }
 
+  // The layout of `path` when its pixels can be read in place as blocks of
+  // `block` pixels a side (uncompressed, one plane of interleaved channels
+  // of spec's sample type in native byte order, minisblack or RGB, tiles of
+  // block x block pixels or strips that follow each other in the file, all
+  // inside it); null otherwise.
   static std::shared_ptr<const MappedPixels> Map(const std::string& path, const RasterSpec& spec,
                                                  int block) {
     if (spec.type == SampleType::kFloat64) return nullptr;
-    struct TiffCloser {
-      void operator()(TIFF* t) const { TIFFClose(t); }
-    };
-    std::unique_ptr<TIFF, TiffCloser> tif(TIFFOpen(path.c_str(), "rm"));  // m: no libtiff map
+    const TiffHandle tif(TIFFOpen(path.c_str(), "rm"));  // m: no libtiff map
     if (!tif) return nullptr;
-    TIFF* t = tif.get();
+    return MapOpen(tif.get(), path, spec, block);
+  }
+
+ private:
+  struct TiffCloser {
+    void operator()(TIFF* t) const { TIFFClose(t); }
+  };
+  using TiffHandle = std::unique_ptr<TIFF, TiffCloser>;
+
+  // Map, for `path` open in libtiff as `t`.
+  static std::shared_ptr<const MappedPixels> MapOpen(TIFF* t, const std::string& path,
+                                                     const RasterSpec& spec, int block) {
     std::uint16_t compression = 0, planar = PLANARCONFIG_CONTIG, bits = 0, format = SAMPLEFORMAT_UINT,
                   photometric = 0, spp = 0;
     std::uint32_t w = 0, h = 0;
@@ -231,6 +233,7 @@ class MappedPixels {
     return m;
   }
 
+ public:
   bool tiled() const { return tiled_; }
   // Bytes from one row of a block to the next.
   std::size_t row_bytes() const { return row_bytes_; }
