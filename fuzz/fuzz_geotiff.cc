@@ -28,10 +28,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         !std::isfinite(g.north) || !std::isfinite(g.lon_step) || !std::isfinite(g.lat_step)) {
       Fail("Open accepted an unusable georeference");
     }
-    // Pixels are decoded by libtiff (through OpenImageIO); a striped file
-    // is read a band of block_size() rows at a time, so read them only
-    // where that band is small. And only for one input in four (chosen by
-    // its last byte): OpenImageIO 2.4's read_scanlines allocates 64 MiB per
+    // Pixels are decoded by libtiff (directly where blocks can hold the
+    // file's layout as it is, else through OpenImageIO); a striped file is
+    // read a band of block_size() rows at a time, so read them only where
+    // that band is small. And only for one input in four (chosen by its
+    // last byte): OpenImageIO 2.4's read_scanlines allocates 64 MiB per
     // call, which makes a read three times the cost of an Open.
     const std::uint64_t band = static_cast<std::uint64_t>(s.width) *
                                std::min(s.height, raster->block_size()) * s.channels * 8;

@@ -182,7 +182,8 @@ TEST_F(CliBadInput, OnePixelRaster) {
 TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
   const std::string text = Path("not_a_module.so");
   std::ofstream(text) << std::string(256, '#') << "\nnot a shared library\n";
-  const std::string input = std::string(PLANET_DATA_DIR) + "/etopo5.tif";
+  // A JPEG: only OpenImageIO reads it.
+  const std::string input = std::string(PLANET_DATA_DIR) + "/marble_bluemarble.jpg";
   const std::string intro =
       "planet-tile: error: cannot read or write images: libplanet's OpenImageIO module "
       "planet_oiio.so was not found (install libplanet, or set PLANET_OIIO_MODULE to its path); "
@@ -192,19 +193,21 @@ TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
         {text, text + ": invalid ELF header"}}) {
     const std::string module = place;
     const CommandResult r = testing::RunProgram(
-        PLANET_TILE_PATH, {"build", input, "-o", Path("p")}, "",
+        PLANET_TILE_PATH, {"build", input, "--global", "-o", Path("p")}, "",
         [&] { setenv("PLANET_OIIO_MODULE", module.c_str(), 1); });
     EXPECT_EQ(r.status, 1) << r.err;
     EXPECT_EQ(r.err, intro + module + ": " + why + "\n");
     EXPECT_FALSE(fs::exists(Path("p")));
   }
-  // An uncompressed TIFF is read in place, through libtiff alone: no module
-  // needed (etopo5.tif above is deflate-compressed: OpenImageIO decodes it).
-  const CommandResult g = testing::RunProgram(
-      PLANET_TILE_PATH, {"build", kBad + "/good.tif", "-o", Path("g"), "--tile-size", "64"}, "",
-      [&] { setenv("PLANET_OIIO_MODULE", Path("missing.so").c_str(), 1); });
-  EXPECT_EQ(g.status, 0) << g.err;
-  EXPECT_TRUE(fs::exists(Path("g") + "/manifest.json"));
+  // TIFFs are read through libtiff alone: no module needed, uncompressed
+  // (read in place) or compressed (etopo5.tif: deflate, decoded by libtiff).
+  for (const std::string& tiff : {kBad + "/good.tif", std::string(PLANET_DATA_DIR) + "/etopo5.tif"}) {
+    const CommandResult g = testing::RunProgram(
+        PLANET_TILE_PATH, {"build", tiff, "-o", Path("g"), "--tile-size", "64", "--max-level", "1", "--force"},
+        "", [&] { setenv("PLANET_OIIO_MODULE", Path("missing.so").c_str(), 1); });
+    EXPECT_EQ(g.status, 0) << tiff << ": " << g.err;
+    EXPECT_TRUE(fs::exists(Path("g") + "/manifest.json"));
+  }
   // Commands that read no image do not need the module.
   const CommandResult q = testing::RunProgram(
       PLANET_TILE_PATH, {"query", "--lat", "46.55", "--lon", "7.98", "--level", "12"}, "",

@@ -4,9 +4,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include "temp_dir.h"
 #include "test_geotiff.h"
@@ -163,6 +165,151 @@ TEST_F(RasterTest, TiledAndStripedFilesReadTheSame) {
   }
   // A striped file is decoded once per band of rows, not once per block.
   EXPECT_EQ(a->cache_stats().block_reads, 3u * 2u);  // 3 blocks wide, 2 bands
+}
+
+// Compressed TIFFs are decoded by libtiff (no OpenImageIO): every codec,
+// predictor, strip and tile layout (tiles that are whole blocks, and tiles
+// that straddle blocks), byte order and sample type reads the same values
+// as the uncompressed file.
+TEST_F(RasterTest, CompressedFilesReadAsTheUncompressedOne) {
+  struct Case {
+    const char* name;
+    int bits, format, channels, compression, predictor, tile, tile_height, rows;
+    const char* mode;
+  };
+  const Case cases[] = {
+      {"float deflate strips of 7", 32, SAMPLEFORMAT_IEEEFP, 1, COMPRESSION_ADOBE_DEFLATE, PREDICTOR_NONE, 0, 0, 7, "w"},
+      {"float deflate fp-predictor tiles 64", 32, SAMPLEFORMAT_IEEEFP, 1, COMPRESSION_ADOBE_DEFLATE,
+       PREDICTOR_FLOATINGPOINT, 64, 0, 0, "w"},
+      {"float lzw tiles 48x80, big-endian", 32, SAMPLEFORMAT_IEEEFP, 1, COMPRESSION_LZW, PREDICTOR_NONE, 48,
+       80, 0, "wb"},
+      {"int16 zstd predictor strips of 300", 16, SAMPLEFORMAT_INT, 1, COMPRESSION_ZSTD,
+       PREDICTOR_HORIZONTAL, 0, 0, 300, "w"},
+      {"uint16 packbits tiles 256, big-endian", 16, SAMPLEFORMAT_UINT, 1, COMPRESSION_PACKBITS,
+       PREDICTOR_NONE, 256, 0, 0, "wb"},
+      {"rgb deflate predictor strips of 16", 8, SAMPLEFORMAT_UINT, 3, COMPRESSION_ADOBE_DEFLATE,
+       PREDICTOR_HORIZONTAL, 0, 0, 16, "w"},
+      {"grey+alpha lzma tiles 32x16", 8, SAMPLEFORMAT_UINT, 2, COMPRESSION_LZMA, PREDICTOR_NONE, 32, 16, 0, "w"},
+  };
+  for (const Case& c : cases) {
+    SCOPED_TRACE(c.name);
+    TestTiff t;
+    t.width = 600;
+    t.height = 300;
+    t.lon_step = t.lat_step = 0.6;
+    t.bits = c.bits;
+    t.sample_format = c.format;
+    t.channels = c.channels;
+    for (int y = 0; y < t.height; ++y) {
+      for (int x = 0; x < t.width; ++x) {
+        for (int ch = 0; ch < c.channels; ++ch) {
+          const double v = std::sin(x * 0.01 + ch) * 1000 + y;
+          t.values.push_back(c.bits == 8 ? std::fmod(std::fabs(v), 256.0) : v);
+        }
+      }
+    }
+    t.rows_per_strip = 300;
+    WriteTestTiff(Path("plain.tif"), t);
+    t.compression = c.compression;
+    t.predictor = c.predictor;
+    t.tile = c.tile;
+    t.tile_height = c.tile_height;
+    t.rows_per_strip = c.rows;
+    t.mode = c.mode;
+    WriteTestTiff(Path("packed.tif"), t);
+    auto a = RasterSource::Open(Path("plain.tif"));
+    auto b = RasterSource::Open(Path("packed.tif"));
+    EXPECT_EQ(b->spec().width, 600);
+    EXPECT_EQ(b->spec().channels, c.channels);
+    EXPECT_EQ(b->spec().type, a->spec().type);
+    std::size_t compared = 0;
+    for (int y = 0; y < 300; y += 3) {
+      for (int x = 0; x < 600; x += 5) {
+        ASSERT_EQ(a->PixelValues(x, y), b->PixelValues(x, y)) << x << ", " << y;
+        ++compared;
+      }
+    }
+    // The last row and column (the edges of partial tiles and strips).
+    for (int x = 0; x < 600; ++x) ASSERT_EQ(a->PixelValues(x, 299), b->PixelValues(x, 299)) << x;
+    for (int y = 0; y < 300; ++y) ASSERT_EQ(a->PixelValues(599, y), b->PixelValues(599, y)) << y;
+    EXPECT_EQ(compared, 100u * 120u);
+  }
+}
+
+// Many threads read the blocks of one compressed file at once: each block
+// is decoded once and holds the file's values.
+TEST_F(RasterTest, CompressedBlocksDecodeOnceUnderManyReaders) {
+  TestTiff t;
+  t.width = 1536;
+  t.height = 512;
+  t.lon_step = t.lat_step = 360.0 / 1536;
+  for (int y = 0; y < t.height; ++y) {
+    for (int x = 0; x < t.width; ++x) t.values.push_back(x + 1536.0 * y);
+  }
+  t.tile = 256;
+  t.compression = COMPRESSION_ADOBE_DEFLATE;
+  WriteTestTiff(Path("z.tif"), t);
+  auto r = RasterSource::Open(Path("z.tif"));
+  std::vector<std::thread> threads;
+  std::atomic<int> wrong{0};
+  for (int k = 0; k < 6; ++k) {
+    threads.emplace_back([&, k] {
+      for (int pass = 0; pass < 3; ++pass) {
+        for (int i = 0; i < 12; ++i) {
+          const int block = (i + k * 5) % 12;  // threads start at different blocks
+          const int x = (block % 6) * 256 + 17 * k, y = (block / 6) * 256 + 31 * pass;
+          if (r->PixelValues(x, y)[0] != static_cast<float>(x + 1536.0 * y)) ++wrong;
+        }
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(wrong.load(), 0);
+  EXPECT_EQ(r->cache_stats().block_reads, 12u);
+}
+
+// A compressed file whose data is damaged: one clear error naming the file
+// and the rows, when its pixels are read.
+TEST_F(RasterTest, DamagedCompressedDataIsOneClearError) {
+  TestTiff t;
+  t.width = 512;
+  t.height = 256;
+  t.lon_step = t.lat_step = 360.0 / 512;
+  for (int y = 0; y < t.height; ++y) {
+    for (int x = 0; x < t.width; ++x) t.values.push_back(std::sin(x * 0.05) * std::cos(y * 0.03) * 500);
+  }
+  t.tile = 256;
+  t.compression = COMPRESSION_ADOBE_DEFLATE;
+  WriteTestTiff(Path("z.tif"), t);
+  // Garble the second tile's compressed bytes (the file keeps its size).
+  std::uint64_t offset = 0, count = 0;
+  {
+    TIFF* tif = TIFFOpen(Path("z.tif").c_str(), "r");
+    ASSERT_NE(tif, nullptr);
+    std::uint64_t* offsets = nullptr;
+    std::uint64_t* counts = nullptr;
+    ASSERT_TRUE(TIFFGetField(tif, TIFFTAG_TILEOFFSETS, &offsets));
+    ASSERT_TRUE(TIFFGetField(tif, TIFFTAG_TILEBYTECOUNTS, &counts));
+    offset = offsets[1];
+    count = counts[1];
+    TIFFClose(tif);
+  }
+  {
+    std::fstream f(Path("z.tif"), std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(static_cast<std::streamoff>(offset + 2));
+    const std::string junk(static_cast<std::size_t>(count - 4), '\xff');
+    f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+  }
+  auto r = RasterSource::Open(Path("z.tif"));
+  EXPECT_FLOAT_EQ(r->PixelValues(10, 10)[0], static_cast<float>(t.values[10 * 512 + 10]));
+  try {
+    r->PixelValues(300, 10);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "'" + Path("z.tif") + "': cannot read pixels of rows 0..255 (" +
+                                         "tile 1: ZIPDecode: Decoding error at scanline 256): " +
+                                         "the file is corrupt or truncated");
+  }
 }
 
 TEST_F(RasterTest, CacheStaysWithinItsBudget) {

@@ -32,7 +32,10 @@ struct TestTiff {
   std::optional<std::string> nodata;                  ///< GDAL_NODATA text
   std::optional<std::string> gdal_metadata;           ///< GDAL_METADATA XML
   int tile = 0;                   ///< tile side (0: strips)
+  int tile_height = 0;            ///< tile height where it differs from `tile`
   int rows_per_strip = 1;
+  int compression = COMPRESSION_NONE;
+  int predictor = PREDICTOR_NONE; ///< with deflate, LZW or zstd
   const char* mode = "w";         ///< libtiff's open mode: "wb" big-endian, "w8" BigTIFF
 };
 
@@ -67,9 +70,12 @@ inline void WriteTestTiff(const std::string& path, const TestTiff& t) {
     const std::uint16_t extra = EXTRASAMPLE_UNASSALPHA;
     TIFFSetField(tif, TIFFTAG_EXTRASAMPLES, 1, &extra);
   }
+  if (t.compression != COMPRESSION_NONE) TIFFSetField(tif, TIFFTAG_COMPRESSION, t.compression);
+  if (t.predictor != PREDICTOR_NONE) TIFFSetField(tif, TIFFTAG_PREDICTOR, t.predictor);
+  const int tile_w = t.tile, tile_h = t.tile_height > 0 ? t.tile_height : t.tile;
   if (t.tile > 0) {
-    TIFFSetField(tif, TIFFTAG_TILEWIDTH, t.tile);
-    TIFFSetField(tif, TIFFTAG_TILELENGTH, t.tile);
+    TIFFSetField(tif, TIFFTAG_TILEWIDTH, tile_w);
+    TIFFSetField(tif, TIFFTAG_TILELENGTH, tile_h);
   } else {
     TIFFSetField(tif, TIFFTAG_ROWSPERSTRIP, t.rows_per_strip);
   }
@@ -133,14 +139,14 @@ inline void WriteTestTiff(const std::string& path, const TestTiff& t) {
   };
   const std::size_t pixel = static_cast<std::size_t>(bytes) * t.channels;
   if (t.tile > 0) {
-    std::vector<unsigned char> buf(pixel * t.tile * t.tile);
-    for (int ty = 0; ty < t.height; ty += t.tile) {
-      for (int tx = 0; tx < t.width; tx += t.tile) {
+    std::vector<unsigned char> buf(pixel * tile_w * tile_h);
+    for (int ty = 0; ty < t.height; ty += tile_h) {
+      for (int tx = 0; tx < t.width; tx += tile_w) {
         std::fill(buf.begin(), buf.end(), 0);
-        for (int y = ty; y < std::min(t.height, ty + t.tile); ++y) {
-          for (int x = tx; x < std::min(t.width, tx + t.tile); ++x) {
+        for (int y = ty; y < std::min(t.height, ty + tile_h); ++y) {
+          for (int x = tx; x < std::min(t.width, tx + tile_w); ++x) {
             for (int c = 0; c < t.channels; ++c) {
-              put(buf.data() + ((y - ty) * t.tile + (x - tx)) * pixel + c * bytes,
+              put(buf.data() + ((y - ty) * tile_w + (x - tx)) * pixel + c * bytes,
                   t.values[(static_cast<std::size_t>(y) * t.width + x) * t.channels + c]);
             }
           }

@@ -3,6 +3,7 @@
 #include "planet/pyramid.h"
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <libdeflate.h>
 #include <unistd.h>
 
@@ -21,6 +22,7 @@
 #include <limits>
 #include <list>
 #include <mutex>
+#include <new>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -302,7 +304,12 @@ InteriorStore::InteriorStore(std::size_t count, std::size_t floats, std::size_t 
     : floats_(floats) {
   const std::size_t bytes = count * floats * sizeof(float);
   if (bytes <= budget) {
-    memory_.reset(new float[count * floats]);
+    if (bytes == 0) return;
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    if (bytes >= (std::size_t{2} << 20)) madvise(p, bytes, MADV_HUGEPAGE);  // advice only
+    memory_ = static_cast<float*>(p);
+    mapped_bytes_ = bytes;
     return;
   }
   const std::string path = (dir / ("interiors.tmp-" + std::to_string(getpid()))).string();
@@ -312,12 +319,13 @@ InteriorStore::InteriorStore(std::size_t count, std::size_t floats, std::size_t 
 }
 
 InteriorStore::~InteriorStore() {
+  if (memory_) munmap(memory_, mapped_bytes_);
   if (fd_ >= 0) ::close(fd_);
 }
 
 void InteriorStore::Write(std::size_t slot, const float* data) {
   if (fd_ < 0) {
-    std::memcpy(memory_.get() + slot * floats_, data, floats_ * sizeof(float));
+    std::memcpy(memory_ + slot * floats_, data, floats_ * sizeof(float));
     return;
   }
   const std::size_t n = floats_ * sizeof(float);
@@ -330,7 +338,7 @@ void InteriorStore::Write(std::size_t slot, const float* data) {
 }
 
 const float* InteriorStore::View(std::size_t slot, std::vector<float>& buffer) const {
-  if (fd_ < 0) return memory_.get() + slot * floats_;
+  if (fd_ < 0) return memory_ + slot * floats_;
   buffer.resize(floats_);
   Read(slot, buffer.data());
   return buffer.data();
@@ -338,7 +346,7 @@ const float* InteriorStore::View(std::size_t slot, std::vector<float>& buffer) c
 
 void InteriorStore::Read(std::size_t slot, float* data) const {
   if (fd_ < 0) {
-    std::memcpy(data, memory_.get() + slot * floats_, floats_ * sizeof(float));
+    std::memcpy(data, memory_ + slot * floats_, floats_ * sizeof(float));
     return;
   }
   const std::size_t n = floats_ * sizeof(float);

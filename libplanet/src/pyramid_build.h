@@ -81,7 +81,11 @@ class InteriorStore {
 
  private:
   std::size_t floats_;
-  std::unique_ptr<float[]> memory_;  // uninitialised: first touched by Write, on the workers
+  // In memory: anonymous pages, first touched by Write on the workers, as
+  // transparent huge pages where the kernel gives them (a 4 KiB page's
+  // first touch costs ~10 us on a virtual machine: 2.7 s per GB).
+  float* memory_ = nullptr;
+  std::size_t mapped_bytes_ = 0;
   int fd_ = -1;
 };
 

@@ -7,6 +7,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
+#include <cstdarg>
 #include <bit>
 #include <atomic>
 #include <cerrno>
@@ -54,6 +56,72 @@ int BlockSizeFor(bool tiled, int tile_width, int tile_height) {
   return 256;
 }
 
+// A TIFF open in libtiff, its error messages kept rather than printed (the
+// last one in `error`; the handle keeps the string's address, so a TiffFile
+// never moves).
+struct TiffFile {
+  struct Closer {
+    void operator()(TIFF* t) const { TIFFClose(t); }
+  };
+  std::unique_ptr<TIFF, Closer> tif;
+  std::string error;
+};
+
+int KeepTiffError(TIFF*, void* user, const char* module, const char* fmt, va_list ap) {
+  char text[512];
+  std::vsnprintf(text, sizeof text, fmt, ap);
+  auto* error = static_cast<std::string*>(user);
+  *error = module && *module ? std::string(module) + ": " + text : std::string(text);
+  return 1;  // handled: not passed on to the global handler
+}
+int IgnoreTiffWarning(TIFF*, void*, const char*, const char*, va_list) { return 1; }
+
+// `path` open in libtiff (without libtiff's own mapping of the file); null
+// where libtiff cannot read its directory.
+std::unique_ptr<TiffFile> OpenTiff(const std::string& path) {
+  detail::SilenceLibtiff();
+  auto f = std::make_unique<TiffFile>();
+  TIFFOpenOptions* options = TIFFOpenOptionsAlloc();
+  if (!options) return nullptr;
+  TIFFOpenOptionsSetErrorHandlerExtR(options, &KeepTiffError, &f->error);
+  TIFFOpenOptionsSetWarningHandlerExtR(options, &IgnoreTiffWarning, nullptr);
+  f->tif.reset(TIFFOpenExt(path.c_str(), "rm", options));  // m: no libtiff map
+  TIFFOpenOptionsFree(options);
+  if (!f->tif) return nullptr;
+  return f;
+}
+
+// Bytes of one sample of `type` as blocks hold it.
+std::size_t StoredSampleBytes(SampleType type) {
+  return type == SampleType::kUInt8 ? 1 : type == SampleType::kFloat32 ? 4 : 2;
+}
+
+// Whether `t`'s pixels are one plane of interleaved channels of spec's
+// sample type and size, grey (+ alpha) or RGB (+ alpha): the layouts that
+// blocks hold as they are, whatever the compression.
+bool PlainLayout(TIFF* t, const RasterSpec& spec) {
+  std::uint16_t planar = PLANARCONFIG_CONTIG, bits = 0, format = SAMPLEFORMAT_UINT, photometric = 0,
+                spp = 0;
+  std::uint32_t w = 0, h = 0;
+  TIFFGetFieldDefaulted(t, TIFFTAG_PLANARCONFIG, &planar);
+  TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
+  TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
+  TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &spp);
+  TIFFGetField(t, TIFFTAG_PHOTOMETRIC, &photometric);
+  TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w);
+  TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h);
+  if (spec.type == SampleType::kFloat64) return false;
+  const std::size_t sample = StoredSampleBytes(spec.type);
+  const std::uint16_t want_format = spec.type == SampleType::kFloat32 ? SAMPLEFORMAT_IEEEFP
+                                    : spec.type == SampleType::kInt16 ? SAMPLEFORMAT_INT
+                                                                      : SAMPLEFORMAT_UINT;
+  const bool photometric_ok = (photometric == PHOTOMETRIC_MINISBLACK && spp <= 2) ||
+                              (photometric == PHOTOMETRIC_RGB && spp >= 3);
+  return (planar == PLANARCONFIG_CONTIG || spp == 1) && bits == 8 * sample && format == want_format &&
+         photometric_ok && spp == spec.channels && static_cast<int>(w) == spec.width &&
+         static_cast<int>(h) == spec.height;
+}
+
 // The pixels of an uncompressed TIFF, read in place: the file mapped into
 // memory (so that blocks cost neither a copy nor fresh memory, whose first
 // touch is slow), and where each block's pixels start.
@@ -65,61 +133,6 @@ class MappedPixels {
   MappedPixels(const MappedPixels&) = delete;
   MappedPixels& operator=(const MappedPixels&) = delete;
 
-  // When `path` is a TIFF whose pixels Map can read in place: what
-  // OpenImageIO would report of it (from libtiff's reading of its
-  // directory) in `info`, and the mapping, so that OpenImageIO need not be
-  // loaded for it at all. Null otherwise.
-  static std::shared_ptr<const MappedPixels> Probe(const std::string& path,
-                                                   detail::OiioImageInfo* info) {
-    detail::SilenceLibtiff();
-    const TiffHandle tif(TIFFOpen(path.c_str(), "rm"));  // m: no libtiff map
-    if (!tif) return nullptr;
-    TIFF* t = tif.get();
-    std::uint16_t bits = 0, format = SAMPLEFORMAT_UINT, spp = 0;
-    std::uint32_t w = 0, h = 0, tw = 0, th = 0;
-    TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
-    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
-    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &spp);
-    TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w);
-    TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h);
-    const bool tiled = TIFFIsTiled(t);
-    if (tiled) {
-      TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
-      TIFFGetField(t, TIFFTAG_TILELENGTH, &th);
-    }
-    detail::OiioType type = detail::OiioType::kOther;
-    if (bits == 8 && format == SAMPLEFORMAT_UINT) type = detail::OiioType::kUInt8;
-    if (bits == 16 && format == SAMPLEFORMAT_UINT) type = detail::OiioType::kUInt16;
-    if (bits == 16 && format == SAMPLEFORMAT_INT) type = detail::OiioType::kInt16;
-    if (bits == 32 && format == SAMPLEFORMAT_IEEEFP) type = detail::OiioType::kFloat32;
-    if (type == detail::OiioType::kOther || spp < 1 || spp > 4 || w < 1 || h < 1 ||
-        w > static_cast<std::uint32_t>(kMaxSide) || h > static_cast<std::uint32_t>(kMaxSide)) {
-      return nullptr;
-    }
-    RasterSpec spec;
-    spec.width = static_cast<int>(w);
-    spec.height = static_cast<int>(h);
-    spec.channels = spp;
-    spec.type = type == detail::OiioType::kUInt8    ? SampleType::kUInt8
-                : type == detail::OiioType::kUInt16 ? SampleType::kUInt16
-                : type == detail::OiioType::kInt16  ? SampleType::kInt16
-                                                    : SampleType::kFloat32;
-    const int block = BlockSizeFor(tiled, static_cast<int>(tw), static_cast<int>(th));
-    std::shared_ptr<const MappedPixels> mapped = MapOpen(t, path, spec, block);
-    if (!mapped) return nullptr;
-    info->format = "tiff";
-    info->width = spec.width;
-    info->height = spec.height;
-    info->channels = spec.channels;
-    info->type = type;
-    info->type_name = SampleTypeName(spec.type);
-    info->mixed_types = false;
-    info->tile_width = tiled ? static_cast<int>(tw) : 0;
-    info->tile_height = tiled ? static_cast<int>(th) : 0;
-    info->tile_depth = tiled ? 1 : 0;
-    return mapped;
-  }
-
   // The layout of `path` when its pixels can be read in place as blocks of
   // `block` pixels a side (uncompressed, one plane of interleaved channels
   // of spec's sample type in native byte order, minisblack or RGB, tiles of
@@ -128,41 +141,23 @@ class MappedPixels {
   static std::shared_ptr<const MappedPixels> Map(const std::string& path, const RasterSpec& spec,
                                                  int block) {
     if (spec.type == SampleType::kFloat64) return nullptr;
-    const TiffHandle tif(TIFFOpen(path.c_str(), "rm"));  // m: no libtiff map
-    if (!tif) return nullptr;
-    return MapOpen(tif.get(), path, spec, block);
+    const std::unique_ptr<TiffFile> f = OpenTiff(path);
+    if (!f) return nullptr;
+    return MapOpen(f->tif.get(), path, spec, block);
   }
-
- private:
-  struct TiffCloser {
-    void operator()(TIFF* t) const { TIFFClose(t); }
-  };
-  using TiffHandle = std::unique_ptr<TIFF, TiffCloser>;
 
   // Map, for `path` open in libtiff as `t`.
   static std::shared_ptr<const MappedPixels> MapOpen(TIFF* t, const std::string& path,
                                                      const RasterSpec& spec, int block) {
-    std::uint16_t compression = 0, planar = PLANARCONFIG_CONTIG, bits = 0, format = SAMPLEFORMAT_UINT,
-                  photometric = 0, spp = 0;
+    std::uint16_t compression = 0, spp = 0;
     std::uint32_t w = 0, h = 0;
     TIFFGetFieldDefaulted(t, TIFFTAG_COMPRESSION, &compression);
-    TIFFGetFieldDefaulted(t, TIFFTAG_PLANARCONFIG, &planar);
-    TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
-    TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
     TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &spp);
-    TIFFGetField(t, TIFFTAG_PHOTOMETRIC, &photometric);
     TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w);
     TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h);
-    const std::size_t sample = spec.type == SampleType::kUInt8 ? 1 : spec.type == SampleType::kFloat32 ? 4 : 2;
-    const std::uint16_t want_format = spec.type == SampleType::kFloat32 ? SAMPLEFORMAT_IEEEFP
-                                      : spec.type == SampleType::kInt16 ? SAMPLEFORMAT_INT
-                                                                        : SAMPLEFORMAT_UINT;
-    const bool photometric_ok = (photometric == PHOTOMETRIC_MINISBLACK && spp <= 2) ||
-                                (photometric == PHOTOMETRIC_RGB && spp >= 3);
-    if (compression != COMPRESSION_NONE || (planar != PLANARCONFIG_CONTIG && spp > 1) ||
-        bits != 8 * sample || format != want_format || !photometric_ok ||
-        spp != spec.channels || static_cast<int>(w) != spec.width ||
-        static_cast<int>(h) != spec.height || (sample > 1 && TIFFIsByteSwapped(t))) {
+    const std::size_t sample = StoredSampleBytes(spec.type);
+    if (compression != COMPRESSION_NONE || !PlainLayout(t, spec) ||
+        (sample > 1 && TIFFIsByteSwapped(t))) {
       return nullptr;
     }
     std::shared_ptr<MappedPixels> m(new MappedPixels());
@@ -275,6 +270,217 @@ struct MappedRange {
   }
 };
 
+// The pixels of a TIFF that libtiff decodes (compressed, or laid out so
+// that Map cannot read it in place): strips or tiles decoded into blocks,
+// by many threads at once, each with a libtiff handle of its own (one
+// handle is not safe to share), without OpenImageIO.
+class TiffPixels {
+ public:
+  // When libtiff can decode `file` (open on `path`) into blocks of `spec`:
+  // PlainLayout, any compression libtiff has a codec for (not old-style
+  // JPEG), sane strip or tile sizes. Null otherwise.
+  static std::unique_ptr<TiffPixels> Make(std::unique_ptr<TiffFile> file, const std::string& path,
+                                          const RasterSpec& spec) {
+    TIFF* t = file->tif.get();
+    std::uint16_t compression = COMPRESSION_NONE;
+    TIFFGetFieldDefaulted(t, TIFFTAG_COMPRESSION, &compression);
+    if (compression == COMPRESSION_OJPEG || !TIFFIsCODECConfigured(compression) ||
+        !PlainLayout(t, spec)) {
+      return nullptr;
+    }
+    std::unique_ptr<TiffPixels> p(new TiffPixels());
+    p->path_ = path;
+    p->width_ = spec.width;
+    p->height_ = spec.height;
+    p->pixel_ = StoredSampleBytes(spec.type) * static_cast<std::size_t>(spec.channels);
+    p->tiled_ = TIFFIsTiled(t);
+    if (p->tiled_) {
+      TIFFGetField(t, TIFFTAG_TILEWIDTH, &p->tile_width_);
+      TIFFGetField(t, TIFFTAG_TILELENGTH, &p->tile_height_);
+      if (p->tile_width_ < 1 || p->tile_height_ < 1 ||
+          std::uint64_t{p->tile_width_} * p->tile_height_ * p->pixel_ > kMaxPieceBytes ||
+          static_cast<std::uint64_t>(TIFFTileSize64(t)) !=
+              std::uint64_t{p->tile_width_} * p->tile_height_ * p->pixel_) {
+        return nullptr;
+      }
+    } else {
+      std::uint32_t rows = 0;
+      TIFFGetFieldDefaulted(t, TIFFTAG_ROWSPERSTRIP, &rows);
+      p->tile_width_ = static_cast<std::uint32_t>(spec.width);
+      p->tile_height_ = std::min<std::uint32_t>(rows, static_cast<std::uint32_t>(spec.height));
+      if (p->tile_height_ < 1 ||
+          std::uint64_t{p->tile_height_} * static_cast<std::uint64_t>(spec.width) * p->pixel_ >
+              kMaxPieceBytes ||
+          static_cast<std::uint64_t>(TIFFScanlineSize64(t)) !=
+              static_cast<std::uint64_t>(spec.width) * p->pixel_) {
+        return nullptr;
+      }
+    }
+    p->idle_.push_back(std::move(file));
+    return p;
+  }
+
+  // Decodes pixels [x0, x1) x [y0, y1) into `out` (rows of x1 - x0 pixels,
+  // no padding); false with libtiff's complaint in `why` where the file's
+  // data cannot be decoded. Whole strips or tiles inside the region are
+  // decoded straight into `out`; the others through a scratch buffer.
+  bool Read(int x0, int x1, int y0, int y1, unsigned char* out, std::string* why) {
+    std::unique_ptr<TiffFile> f = Acquire();
+    if (!f) {
+      *why = "libtiff cannot open it again";
+      return false;
+    }
+    TIFF* t = f->tif.get();
+    const std::size_t out_row = static_cast<std::size_t>(x1 - x0) * pixel_;
+    const std::size_t piece_row = static_cast<std::size_t>(tile_width_) * pixel_;
+    std::vector<unsigned char> scratch;
+    bool ok = true;
+    const int tw = static_cast<int>(tile_width_), th = static_cast<int>(tile_height_);
+    for (int py = y0 / th * th; ok && py < y1; py += th) {
+      for (int px = x0 / tw * tw; ok && px < x1; px += tw) {
+        // The piece (tile or strip) at (px, py), its rows in the file, and
+        // the part of it in the region.
+        const int rows = tiled_ ? th : std::min(th, height_ - py);
+        const int cx0 = std::max(x0, px), cx1 = std::min(x1, px + tw);
+        const int cy0 = std::max(y0, py), cy1 = std::min(y1, py + rows);
+        const bool whole = cx0 == px && cx1 == px + tw && cy0 == py && cy1 == py + rows &&
+                           out_row == piece_row;
+        const auto bytes = static_cast<tmsize_t>(piece_row * static_cast<std::size_t>(rows));
+        unsigned char* dst = out + static_cast<std::size_t>(py - y0) * out_row;
+        if (!whole) {
+          scratch.resize(static_cast<std::size_t>(bytes));
+          dst = scratch.data();
+        }
+        const std::uint32_t piece =
+            tiled_ ? TIFFComputeTile(t, static_cast<std::uint32_t>(px), static_cast<std::uint32_t>(py), 0, 0)
+                   : static_cast<std::uint32_t>(py / th);
+        const tmsize_t got = tiled_ ? TIFFReadEncodedTile(t, piece, dst, bytes)
+                                    : TIFFReadEncodedStrip(t, piece, dst, bytes);
+        if (got != bytes) {
+          *why = (tiled_ ? "tile " : "strip ") + std::to_string(piece) + ": " +
+                 (f->error.empty() ? "libtiff cannot decode it" : f->error);
+          ok = false;
+          break;
+        }
+        if (whole) continue;
+        for (int y = cy0; y < cy1; ++y) {
+          std::memcpy(out + static_cast<std::size_t>(y - y0) * out_row +
+                          static_cast<std::size_t>(cx0 - x0) * pixel_,
+                      scratch.data() + static_cast<std::size_t>(y - py) * piece_row +
+                          static_cast<std::size_t>(cx0 - px) * pixel_,
+                      static_cast<std::size_t>(cx1 - cx0) * pixel_);
+        }
+      }
+    }
+    if (!ok) return false;  // the handle is dropped: its state is not to be trusted
+    Release(std::move(f));
+    return true;
+  }
+
+ private:
+  TiffPixels() = default;
+
+  // An idle handle, or a fresh one; null if the file cannot be opened.
+  std::unique_ptr<TiffFile> Acquire() {
+    {
+      std::lock_guard lock(mutex_);
+      if (!idle_.empty()) {
+        std::unique_ptr<TiffFile> f = std::move(idle_.back());
+        idle_.pop_back();
+        return f;
+      }
+    }
+    return OpenTiff(path_);
+  }
+  // Keeps `f` for the next read (up to kIdle handles; the others close).
+  void Release(std::unique_ptr<TiffFile> f) {
+    f->error.clear();
+    std::lock_guard lock(mutex_);
+    if (idle_.size() < kIdle) idle_.push_back(std::move(f));
+  }
+
+  // The largest strip or tile decoded whole (bigger ones, of files written
+  // as one strip, say, are read through OpenImageIO, which reads their
+  // scanlines in turn).
+  static constexpr std::uint64_t kMaxPieceBytes = std::uint64_t{64} << 20;
+
+  // Handles kept open between reads: one per thread that reads at once, up
+  // to 4 (a mosaic keeps many sources open; each costs its handles' files).
+  static constexpr std::size_t kIdle = 4;
+
+  std::string path_;
+  int width_ = 0, height_ = 0;
+  std::size_t pixel_ = 0;  // bytes
+  bool tiled_ = false;
+  // Tiles: their size; strips: the image width and the rows per strip.
+  std::uint32_t tile_width_ = 0, tile_height_ = 0;
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<TiffFile>> idle_;
+};
+
+// What libtiff alone makes of a TIFF: its description (as OpenImageIO
+// would report it) and either its pixels mapped in place (uncompressed) or
+// a decoder for them, so that OpenImageIO need not be loaded at all (its
+// module costs 0.45 s of libraries). Both null where libtiff cannot read
+// the file that way (damaged, or a layout or type it would have to
+// convert): OpenImageIO opens it then.
+struct TiffProbe {
+  std::shared_ptr<const MappedPixels> mapped;
+  std::unique_ptr<TiffPixels> decoded;
+};
+TiffProbe ProbeTiff(const std::string& path, detail::OiioImageInfo* info) {
+  TiffProbe probe;
+  std::unique_ptr<TiffFile> f = OpenTiff(path);
+  if (!f) return probe;
+  TIFF* t = f->tif.get();
+  std::uint16_t bits = 0, format = SAMPLEFORMAT_UINT, spp = 0;
+  std::uint32_t w = 0, h = 0, tw = 0, th = 0;
+  TIFFGetFieldDefaulted(t, TIFFTAG_BITSPERSAMPLE, &bits);
+  TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLEFORMAT, &format);
+  TIFFGetFieldDefaulted(t, TIFFTAG_SAMPLESPERPIXEL, &spp);
+  TIFFGetField(t, TIFFTAG_IMAGEWIDTH, &w);
+  TIFFGetField(t, TIFFTAG_IMAGELENGTH, &h);
+  const bool tiled = TIFFIsTiled(t);
+  if (tiled) {
+    TIFFGetField(t, TIFFTAG_TILEWIDTH, &tw);
+    TIFFGetField(t, TIFFTAG_TILELENGTH, &th);
+  }
+  detail::OiioType type = detail::OiioType::kOther;
+  if (bits == 8 && format == SAMPLEFORMAT_UINT) type = detail::OiioType::kUInt8;
+  if (bits == 16 && format == SAMPLEFORMAT_UINT) type = detail::OiioType::kUInt16;
+  if (bits == 16 && format == SAMPLEFORMAT_INT) type = detail::OiioType::kInt16;
+  if (bits == 32 && format == SAMPLEFORMAT_IEEEFP) type = detail::OiioType::kFloat32;
+  if (type == detail::OiioType::kOther || spp < 1 || spp > 4 || w < 1 || h < 1 ||
+      w > static_cast<std::uint32_t>(kMaxSide) || h > static_cast<std::uint32_t>(kMaxSide)) {
+    return probe;
+  }
+  RasterSpec spec;
+  spec.width = static_cast<int>(w);
+  spec.height = static_cast<int>(h);
+  spec.channels = spp;
+  spec.type = type == detail::OiioType::kUInt8    ? SampleType::kUInt8
+              : type == detail::OiioType::kUInt16 ? SampleType::kUInt16
+              : type == detail::OiioType::kInt16  ? SampleType::kInt16
+                                                  : SampleType::kFloat32;
+  const int block = BlockSizeFor(tiled, static_cast<int>(tw), static_cast<int>(th));
+  probe.mapped = MappedPixels::MapOpen(t, path, spec, block);
+  if (!probe.mapped) {
+    probe.decoded = TiffPixels::Make(std::move(f), path, spec);
+    if (!probe.decoded) return probe;
+  }
+  info->format = "tiff";
+  info->width = spec.width;
+  info->height = spec.height;
+  info->channels = spec.channels;
+  info->type = type;
+  info->type_name = SampleTypeName(spec.type);
+  info->mixed_types = false;
+  info->tile_width = tiled ? static_cast<int>(tw) : 0;
+  info->tile_height = tiled ? static_cast<int>(th) : 0;
+  info->tile_depth = tiled ? 1 : 0;
+  return probe;
+}
+
 }  // namespace
 
 const char* SampleTypeName(SampleType type) {
@@ -353,6 +559,11 @@ struct RasterSource::Impl {
   // block rows' range, shared by its blocks (guarded by cache_mutex).
   std::shared_ptr<const MappedPixels> mapped;
   std::vector<std::weak_ptr<MappedRange>> bands;
+  // Other TIFFs libtiff decodes: the decoder, and locks that keep two
+  // threads from decoding the same region at once (a region's lock is its
+  // key's, or its band's for a whole band, modulo their number).
+  std::unique_ptr<TiffPixels> decoded;
+  std::array<std::mutex, 16> region_mutex;
 
   void Insert(long long key, std::shared_ptr<const RasterBlock> block) {
     std::lock_guard lock(cache_mutex);
@@ -424,13 +635,15 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
     tiff_magic = n == 4 && (std::memcmp(magic, "II*\0", 4) == 0 || std::memcmp(magic, "MM\0*", 4) == 0 ||
                             std::memcmp(magic, "II+\0", 4) == 0 || std::memcmp(magic, "MM\0+", 4) == 0);
   }
-  // An uncompressed TIFF whose pixels are read in place needs nothing of
-  // OpenImageIO (whose module costs 0.45 s of libraries to load): libtiff
-  // describes it. Every other file is opened through OpenImageIO.
+  // A TIFF whose pixels libtiff reads (in place, or decoded: ProbeTiff)
+  // needs nothing of OpenImageIO (whose module costs 0.45 s of libraries to
+  // load). Every other file is opened through OpenImageIO.
   detail::OiioImageInfo s;
-  const std::shared_ptr<const MappedPixels> premapped =
-      tiff_magic ? MappedPixels::Probe(path, &s) : nullptr;
-  if (!premapped) {
+  TiffProbe probe;
+  if (tiff_magic) probe = ProbeTiff(path, &s);
+  const std::shared_ptr<const MappedPixels> premapped = probe.mapped;
+  impl.decoded = std::move(probe.decoded);
+  if (!premapped && !impl.decoded) {
     const detail::OiioApi& oiio = detail::Oiio();
     std::string why;
     impl.input.reset(oiio.open(path.c_str(), tiff_magic ? "tiff" : nullptr, &s, &why));
@@ -557,7 +770,7 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
 
   // Blocks: see BlockSizeFor.
   source->block_size_ = BlockSizeFor(spec.tiled, spec.tile_width, spec.tile_height);
-  if (spec.format == "tiff") {
+  if (spec.format == "tiff" && !impl.decoded) {
     impl.mapped = premapped ? premapped : MappedPixels::Map(path, spec, source->block_size_);
     if (impl.mapped) impl.budget = std::min(impl.budget, kMappedCacheBytes);
     if (impl.mapped && !impl.mapped->tiled()) {
@@ -613,13 +826,19 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
     return block;
   }
 
-  std::lock_guard io(impl.io_mutex);
-  if (auto hit = impl.Find(key)) return hit;  // another thread loaded it
-
   // What to read: tiled files read the block's own tiles where the block is
   // whole tiles; other files read the whole band of rows (every block in it)
   // at once, since decoding a strip or JPEG costs the full width anyway.
   const bool by_tiles = spec_.tiled && b % spec_.tile_width == 0 && b % spec_.tile_height == 0;
+  // One reader of a region at a time: OpenImageIO's reader is one handle
+  // (all reads in turn); libtiff's decoder reads different regions at once.
+  std::unique_lock<std::mutex> io =
+      impl.decoded ? std::unique_lock(impl.region_mutex[static_cast<std::size_t>(
+                                          by_tiles ? key : by) %
+                                      impl.region_mutex.size()])
+                   : std::unique_lock(impl.io_mutex);
+  if (auto hit = impl.Find(key)) return hit;  // another thread loaded it
+
   const int y0 = by * b, y1 = std::min(spec_.height, y0 + b);
   const int x0 = by_tiles ? bx * b : 0;
   const int x1 = by_tiles ? std::min(spec_.width, x0 + b) : spec_.width;
@@ -633,7 +852,10 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
   std::vector<unsigned char>& target = direct ? block->data : raw;
   target.resize(count * impl.file_sample_bytes);
   std::string why;
-  if (!detail::Oiio().read(impl.input.get(), by_tiles, x0, x1, y0, y1, nc, target.data(), &why)) {
+  const bool read_ok =
+      impl.decoded ? impl.decoded->Read(x0, x1, y0, y1, target.data(), &why)
+                   : detail::Oiio().read(impl.input.get(), by_tiles, x0, x1, y0, y1, nc, target.data(), &why);
+  if (!read_ok) {
     if (why.empty()) why = "read failed";
     throw InputError(Quote(spec_.path) + ": cannot read pixels of rows " + std::to_string(y0) +
                      ".." + std::to_string(y1 - 1) + " (" + why + "): the file is corrupt or truncated");

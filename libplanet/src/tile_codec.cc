@@ -65,6 +65,30 @@ libdeflate_compressor* Compressor(int level) {
   return h.c[level];
 }
 
+// One Zstandard compression context per thread (ZSTD_compress makes and
+// frees one per call: its tables' fresh pages cost more than a fast level's
+// compression). The frames are the same bytes.
+ZSTD_CCtx* ZstdContext() {
+  struct Holder {
+    ZSTD_CCtx* c = ZSTD_createCCtx();
+    ~Holder() { ZSTD_freeCCtx(c); }
+  };
+  thread_local Holder h;
+  if (!h.c) throw std::runtime_error("zstd: out of memory");
+  return h.c;
+}
+
+// And one decompression context per thread.
+ZSTD_DCtx* ZstdDecoder() {
+  struct Holder {
+    ZSTD_DCtx* d = ZSTD_createDCtx();
+    ~Holder() { ZSTD_freeDCtx(d); }
+  };
+  thread_local Holder h;
+  if (!h.d) throw std::runtime_error("zstd: out of memory");
+  return h.d;
+}
+
 std::vector<std::uint8_t> ZlibCompress(const std::uint8_t* data, std::size_t n) {
   libdeflate_compressor* c = Compressor(kZlibLevel);
   std::vector<std::uint8_t> out(libdeflate_zlib_compress_bound(c, n));
@@ -324,7 +348,8 @@ EncodedTile EncodeElevationTile(const TileFormat& format, std::span<const float>
     std::vector<std::uint8_t> planes(n);
     SplitPlanes(raw, values.size(), planes.data());
     t.bytes.resize(ZSTD_compressBound(n));
-    const std::size_t len = ZSTD_compress(t.bytes.data(), t.bytes.size(), planes.data(), n, kZstdLevel);
+    const std::size_t len =
+        ZSTD_compressCCtx(ZstdContext(), t.bytes.data(), t.bytes.size(), planes.data(), n, kZstdLevel);
     if (ZSTD_isError(len)) throw std::runtime_error("zstd: compression failed");
     t.bytes.resize(len);
     return t;
@@ -378,7 +403,7 @@ TileImage DecodeTile(const TileFormat& format, std::span<const std::uint8_t> byt
         std::memcpy(out, bytes.data(), want);
       } else if (format.encoding == TileEncoding::kZstd) {
         std::vector<std::uint8_t> planes(want);
-        const std::size_t len = ZSTD_decompress(planes.data(), want, bytes.data(), bytes.size());
+        const std::size_t len = ZSTD_decompressDCtx(ZstdDecoder(), planes.data(), want, bytes.data(), bytes.size());
         if (ZSTD_isError(len) || len != want) {
           throw InputError(what + ": corrupt or truncated zstd data");
         }
