@@ -77,7 +77,7 @@ TEST_F(CliBuild, BuildsAPyramidThatVerifiesAndDescribesItself) {
   EXPECT_NE(info.out.find("total     126 tiles"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("etopo5.tif"), std::string::npos);
   const auto j = nlohmann::json::parse(RunPlanetTile({"info", Path("p"), "--json"}).out);
-  EXPECT_EQ(j["format_version"], 1);
+  EXPECT_EQ(j["format_version"], 2);
   EXPECT_EQ(j["mapping"]["method"], "qsc");
   EXPECT_EQ(j["levels"][2]["tiles"], 96);
   EXPECT_EQ(j["data_type"], "float32");

@@ -105,6 +105,29 @@ TEST(TileCodec, Rgba8PngRoundTripsAndIsDeterministic) {
   for (std::size_t i = 0; i < px.size(); ++i) ASSERT_EQ(img.values[i], px[i]) << i;
 }
 
+// An imagery tile whose pixels are all opaque is an RGB PNG (colour type
+// 2, format version 2); one transparent pixel makes it RGBA (colour type
+// 6). Both decode to the RGBA pixels encoded.
+TEST(TileCodec, OpaqueImageryTilesAreRgbPngs) {
+  const TileFormat f = Format(TileDataType::kRgba8, TileEncoding::kPng);
+  std::vector<std::uint8_t> px(f.sample_count());
+  for (std::size_t i = 0; i < px.size(); ++i) {
+    px[i] = i % 4 == 3 ? 255 : static_cast<std::uint8_t>(i * 13 + i / 301);
+  }
+  // The colour type is byte 25 of a PNG (8 signature + 8 chunk head + 9 of IHDR).
+  const EncodedTile opaque = EncodeImageryTile(f, px);
+  ASSERT_GT(opaque.bytes.size(), 26u);
+  EXPECT_EQ(opaque.bytes[25], 2);
+  EXPECT_EQ(DecodeTile(f, opaque.bytes, "test").values,
+            std::vector<float>(px.begin(), px.end()));
+  px[4 * 1000 + 3] = 0;  // one transparent pixel (no data)
+  px[4 * 1000] = px[4 * 1000 + 1] = px[4 * 1000 + 2] = 0;
+  const EncodedTile mixed = EncodeImageryTile(f, px);
+  EXPECT_EQ(mixed.bytes[25], 6);
+  EXPECT_EQ(DecodeTile(f, mixed.bytes, "test").values, std::vector<float>(px.begin(), px.end()));
+  EXPECT_LT(opaque.bytes.size(), mixed.bytes.size());
+}
+
 // PNG tiles are written by libplanet's own writer: another decoder
 // (OpenImageIO's, through libpng) reads the same pixels.
 TEST(TileCodec, PngTilesDecodeElsewhereToTheSamePixels) {
@@ -185,6 +208,9 @@ PyramidManifest SampleManifest() {
   return m;
 }
 
+// The message FromJson gives for `json`, or "accepted" (below).
+std::string ManifestError(const std::string& json);
+
 TEST(Manifest, JsonRoundTripsAndRejectsOtherVersions) {
   const PyramidManifest m = SampleManifest();
   const std::string json = m.ToJson();
@@ -194,9 +220,15 @@ TEST(Manifest, JsonRoundTripsAndRejectsOtherVersions) {
   EXPECT_EQ(r.GetMapping().ToString(), "tangent(0.8)");
   EXPECT_EQ(r.GetBody(), Body::Moon());
   EXPECT_EQ(r.total_tiles(), 3u);
-  std::string v2 = json;
-  v2.replace(v2.find("\"format_version\": 1"), 19, "\"format_version\": 2");
-  EXPECT_THROW(PyramidManifest::FromJson(v2, "m"), InputError);
+  // Version 1 (the same but for RGB imagery tiles) is read, and written
+  // back as version 2; version 3 is refused.
+  std::string v1 = json;
+  v1.replace(v1.find("\"format_version\": 2"), 19, "\"format_version\": 1");
+  EXPECT_EQ(PyramidManifest::FromJson(v1, "m").format_version, 1);
+  EXPECT_EQ(PyramidManifest::FromJson(v1, "m").ToJson(), json);
+  std::string v3 = json;
+  v3.replace(v3.find("\"format_version\": 2"), 19, "\"format_version\": 3");
+  EXPECT_EQ(ManifestError(v3), "m: format version 3 is not supported (this library reads versions 1 to 2)");
   EXPECT_THROW(PyramidManifest::FromJson("{", "m"), InputError);
   EXPECT_THROW(PyramidManifest::FromJson(R"({"format":"planet-pyramid"})", "m"), InputError);
 }
@@ -231,8 +263,8 @@ TEST(Manifest, RefusesIntegersOutsideTheirRangesNamingTheField) {
             "m: tile_size must be a power of two in 64..1024, got 100");
   EXPECT_EQ(ManifestError(EditedManifest("\"border\": 2", "\"border\": 0")),
             "m: border must be an integer in 1..4, got 0");
-  EXPECT_EQ(ManifestError(EditedManifest("\"format_version\": 1", "\"format_version\": 1.0")),
-            "m: format_version must be an integer in 0..1073741824, got 1.0");
+  EXPECT_EQ(ManifestError(EditedManifest("\"format_version\": 2", "\"format_version\": 2.0")),
+            "m: format_version must be an integer in 0..1073741824, got 2.0");
   EXPECT_EQ(ManifestError(EditedManifest("\"max_level\": 1", "\"max_level\": -1")),
             "m: max_level must be an integer in 0..30, got -1");
   EXPECT_EQ(ManifestError(EditedManifest("\"tiles\": 2", "\"tiles\": 25")),

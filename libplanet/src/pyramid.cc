@@ -126,8 +126,41 @@ struct EdgeLayout {
 // of the n x n interior `parent` at (ox, oy): each parent pixel the mean of
 // the valid ones of its four children (NaN: none valid), colour weighted by
 // alpha where the last channel is alpha.
+// MipQuarter without alpha, for NC channels (no data in channel 0): the
+// same sums in the same order (an invalid sample adds +0 instead of being
+// skipped, which leaves every sum as it was), written so that the
+// compiler vectorises the rows.
+template <int NC>
+void MipQuarterOpaque(const float* child, float* parent, int n, int ox, int oy) {
+  const std::size_t row = static_cast<std::size_t>(n) * NC;
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  for (int j = 0; j < n / 2; ++j) {
+    const float* top = child + static_cast<std::size_t>(2 * j) * row;
+    const float* bottom = top + row;
+    float* out = parent + ((oy + j) * static_cast<std::size_t>(n) + ox) * NC;
+    for (int i = 0; i < n / 2; ++i) {
+      const float* q[4] = {top + 2 * i * NC, top + (2 * i + 1) * NC, bottom + 2 * i * NC,
+                           bottom + (2 * i + 1) * NC};
+      bool valid[4];
+      int count = 0;
+      for (int k = 0; k < 4; ++k) {
+        valid[k] = q[k][0] == q[k][0];
+        count += valid[k];
+      }
+      for (int ch = 0; ch < NC; ++ch) {
+        float sum = 0;
+        for (int k = 0; k < 4; ++k) sum += valid[k] ? q[k][ch] : 0.0f;
+        // No valid sample: stays no data (the parent starts as NaN).
+        out[i * NC + ch] = count > 0 ? sum / static_cast<float>(count) : nan;
+      }
+    }
+  }
+}
+
 void MipQuarter(const float* child, float* parent, int n, int channels, bool alpha, int ox,
                 int oy) {
+  if (!alpha && channels == 1) return MipQuarterOpaque<1>(child, parent, n, ox, oy);
+  if (!alpha && channels == 3) return MipQuarterOpaque<3>(child, parent, n, ox, oy);
   for (int j = 0; j < n / 2; ++j) {
     for (int i = 0; i < n / 2; ++i) {
       float* out = &parent[((oy + j) * static_cast<std::size_t>(n) + ox + i) * channels];

@@ -471,7 +471,7 @@ class ArchiveWriter final : public TileWriter {
         const std::pair<std::string, std::string> rows[] = {
             {"format", "planet-pyramid"},
             {"manifest", json},
-            {"version", std::to_string(manifest.format_version)},
+            {"version", std::to_string(kPyramidFormatVersion)},
         };
         for (const auto& [k, v] : rows) {
           sqlite3_bind_text(st.s, 1, k.c_str(), -1, SQLITE_TRANSIENT);
@@ -601,7 +601,9 @@ std::uint64_t PyramidManifest::total_tiles() const {
 std::string PyramidManifest::ToJson() const {
   ordered_json j;
   j["format"] = "planet-pyramid";
-  j["format_version"] = format_version;
+  // Written as the version this library writes: a pyramid it adds tiles to
+  // may hold tiles that only the current version allows.
+  j["format_version"] = kPyramidFormatVersion;
   j["conventions"] = kConventions;
   j["body"] = body;
   j["mapping"] = {{"method", mapping},
@@ -700,9 +702,10 @@ PyramidManifest PyramidManifest::FromJson(std::string_view text, const std::stri
     }
     m.format_version = static_cast<int>(
         IntegerIn(j.at("format_version"), what, "format_version", 0, 1 << 30));
-    if (m.format_version != kPyramidFormatVersion) {
+    if (m.format_version < kOldestPyramidFormatVersion || m.format_version > kPyramidFormatVersion) {
       throw InputError(what + ": format version " + std::to_string(m.format_version) +
-                       " is not supported (this library reads version " +
+                       " is not supported (this library reads versions " +
+                       std::to_string(kOldestPyramidFormatVersion) + " to " +
                        std::to_string(kPyramidFormatVersion) + ")");
     }
     m.body = j.at("body").get<std::string>();

@@ -25,10 +25,11 @@ static_assert(std::endian::native == std::endian::little,
 // Deflate level (libdeflate) of PNG and deflate tiles: level 1 is ~2x faster
 // than level 2 for 5% more bytes.
 constexpr int kZlibLevel = 1;
-// Zstandard level -3 (a fast level): about half the time of level 1 per
-// 258^2 float tile for 10% more bytes (the low mantissa planes are noise
-// that level 1 spends its time on).
-constexpr int kZstdLevel = -3;
+// Zstandard level -5 (a fast level): about a third of the time of level 1
+// per 258^2 float tile for 12% more bytes (the low mantissa planes are
+// noise that level 1 spends its time on). On four SRTM tiles (zstd -b):
+// -3 682 MB/s, ratio 1.678; -5 959 MB/s, 1.637; -7 1050 MB/s, 1.602.
+constexpr int kZstdLevel = -5;
 
 // Byte planes of little-endian float32 samples (and back): exponents and
 // high mantissa bytes of terrain vary slowly, and compress to little.
@@ -117,18 +118,27 @@ void PutChunk(std::vector<std::uint8_t>& out, const char type[4], const std::uin
 // with filter Up (cheap, and as good as adaptive filtering on terrain and
 // photographs), one IDAT chunk compressed by libdeflate, no ancillary
 // chunks. About 2.5 times faster than libpng with zlib at level 1, and
-// smaller.
+// smaller. With `drop_alpha` (8-bit RGBA whose alpha is 255 throughout)
+// the PNG is RGB (colour type 2): a quarter fewer bytes to compress, and
+// 13% smaller tiles on Blue Marble imagery.
 std::vector<std::uint8_t> EncodePng(int size, int channels, int bit_depth,
-                                    const std::uint8_t* pixels) {
+                                    const std::uint8_t* pixels, bool drop_alpha = false) {
   const std::size_t bytes_per_sample = bit_depth / 8;
   const std::size_t row = static_cast<std::size_t>(size) * channels * bytes_per_sample;
-  std::vector<std::uint8_t> filtered((row + 1) * size);
+  const std::size_t out_row = drop_alpha ? static_cast<std::size_t>(size) * 3 : row;
+  std::vector<std::uint8_t> filtered((out_row + 1) * size);
   for (int y = 0; y < size; ++y) {
-    std::uint8_t* out = filtered.data() + y * (row + 1);
+    std::uint8_t* out = filtered.data() + y * (out_row + 1);
     out[0] = 2;  // Up
     const std::uint8_t* cur = pixels + y * row;
     const std::uint8_t* prev = y > 0 ? pixels + (y - 1) * row : nullptr;
-    if (bytes_per_sample == 1) {
+    if (drop_alpha) {
+      for (int x = 0; x < size; ++x) {
+        for (int c = 0; c < 3; ++c) {
+          out[1 + 3 * x + c] = static_cast<std::uint8_t>(cur[4 * x + c] - (prev ? prev[4 * x + c] : 0));
+        }
+      }
+    } else if (bytes_per_sample == 1) {
       for (std::size_t i = 0; i < row; ++i) {
         out[1 + i] = static_cast<std::uint8_t>(cur[i] - (prev ? prev[i] : 0));
       }
@@ -148,7 +158,7 @@ std::vector<std::uint8_t> EncodePng(int size, int channels, int bit_depth,
   PutBigEndian32(ihdr, static_cast<std::uint32_t>(size));
   PutBigEndian32(ihdr, static_cast<std::uint32_t>(size));
   ihdr.push_back(static_cast<std::uint8_t>(bit_depth));
-  ihdr.push_back(channels == 4 ? 6 : 0);  // colour type: RGBA or grey
+  ihdr.push_back(drop_alpha ? 2 : channels == 4 ? 6 : 0);  // colour type: RGB, RGBA or grey
   ihdr.insert(ihdr.end(), {0, 0, 0});     // deflate, adaptive filtering, no interlace
   PutChunk(png, "IHDR", ihdr.data(), ihdr.size());
   PutChunk(png, "IDAT", idat.data(), idat.size());
@@ -195,8 +205,11 @@ std::vector<std::uint8_t> DecodePng(std::span<const std::uint8_t> bytes, int siz
   int depth = 0, colour = 0;
   png_get_IHDR(png, info, &w, &h, &depth, &colour, nullptr, nullptr, nullptr);
   const int want_colour = channels == 4 ? PNG_COLOR_TYPE_RGBA : PNG_COLOR_TYPE_GRAY;
+  // RGBA tiles may be stored as RGB where every pixel is opaque (format
+  // version 2): read with alpha 255 added.
+  const bool opaque_rgb = channels == 4 && bit_depth == 8 && colour == PNG_COLOR_TYPE_RGB;
   if (static_cast<int>(w) != size || static_cast<int>(h) != size || depth != bit_depth ||
-      colour != want_colour) {
+      (colour != want_colour && !opaque_rgb)) {
     png_destroy_read_struct(&png, &info, nullptr);
     throw InputError(what + ": PNG is " + std::to_string(w) + "x" + std::to_string(h) + ", " +
                      std::to_string(depth) + "-bit, colour type " + std::to_string(colour) +
@@ -204,6 +217,7 @@ std::vector<std::uint8_t> DecodePng(std::span<const std::uint8_t> bytes, int siz
                      std::to_string(size) + ", " + std::to_string(bit_depth) + "-bit");
   }
   if (bit_depth == 16) png_set_swap(png);
+  if (opaque_rgb) png_set_add_alpha(png, 0xff, PNG_FILLER_AFTER);
   for (int y = 0; y < size; ++y) png_read_row(png, pixels.data() + y * row_bytes, nullptr);
   png_read_end(png, nullptr);
   png_destroy_read_struct(&png, &info, nullptr);
@@ -345,13 +359,16 @@ EncodedTile EncodeElevationTile(const TileFormat& format, std::span<const float>
     return t;
   }
   if (format.encoding == TileEncoding::kZstd) {
-    std::vector<std::uint8_t> planes(n);
+    // Per-thread scratch for the planes and the frame (fresh, zero-filled
+    // vectors of a tile's size each time cost a tenth of the compression).
+    thread_local std::vector<std::uint8_t> planes, frame;
+    if (planes.size() < n) planes.resize(n);
+    if (frame.size() < ZSTD_compressBound(n)) frame.resize(ZSTD_compressBound(n));
     SplitPlanes(raw, values.size(), planes.data());
-    t.bytes.resize(ZSTD_compressBound(n));
     const std::size_t len =
-        ZSTD_compressCCtx(ZstdContext(), t.bytes.data(), t.bytes.size(), planes.data(), n, kZstdLevel);
+        ZSTD_compressCCtx(ZstdContext(), frame.data(), frame.size(), planes.data(), n, kZstdLevel);
     if (ZSTD_isError(len)) throw std::runtime_error("zstd: compression failed");
-    t.bytes.resize(len);
+    t.bytes.assign(frame.data(), frame.data() + len);
     return t;
   }
   t.bytes = ZlibCompress(raw, n);
@@ -365,7 +382,9 @@ EncodedTile EncodeImageryTile(const TileFormat& format, std::span<const std::uin
   }
   EncodedTile t;
   t.range = {std::numeric_limits<float>::quiet_NaN(), std::numeric_limits<float>::quiet_NaN()};
-  t.bytes = EncodePng(format.stored_size(), 4, 8, rgba.data());
+  bool opaque = true;
+  for (std::size_t i = 3; i < rgba.size(); i += 4) opaque &= rgba[i] == 255;
+  t.bytes = EncodePng(format.stored_size(), 4, 8, rgba.data(), opaque);
   return t;
 }
 

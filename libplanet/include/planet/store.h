@@ -28,8 +28,11 @@
 
 namespace planet {
 
-/// The version of docs/formats.md that this library writes and reads.
-inline constexpr int kPyramidFormatVersion = 1;
+/// The version of docs/formats.md that this library writes (and reads).
+inline constexpr int kPyramidFormatVersion = 2;
+/// The oldest version it reads: version 1 pyramids are version 2 pyramids
+/// whose imagery tiles are all RGBA PNGs.
+inline constexpr int kOldestPyramidFormatVersion = 1;
 
 /// What one stored sample is.
 enum class TileDataType : std::uint8_t {
