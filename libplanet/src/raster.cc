@@ -270,6 +270,57 @@ struct MappedRange {
   }
 };
 
+// Memory for decoded blocks: slots of one size (a whole block's bytes) cut
+// from chunks of 2 MiB or more that the kernel may back with huge pages,
+// and reused once a block is dropped. A 4 KiB page's first touch costs
+// ~10 us on a virtual machine (a 58 MB input decoded into fresh vectors
+// took 14,000 faults and a zero-fill pass); a slot costs neither twice.
+// Slots stay with the pool (at most the cache's peak) until it goes, which
+// is when the source and its last block have.
+class BlockPool : public std::enable_shared_from_this<BlockPool> {
+ public:
+  explicit BlockPool(std::size_t slot_bytes) : slot_(std::max<std::size_t>(64, (slot_bytes + 63) / 64 * 64)) {}
+  ~BlockPool() {
+    for (const auto& [p, n] : chunks_) munmap(p, n);
+  }
+  BlockPool(const BlockPool&) = delete;
+  BlockPool& operator=(const BlockPool&) = delete;
+
+  std::size_t slot_bytes() const { return slot_; }
+
+  // A slot of slot_bytes() uninitialised bytes, given back to the pool when
+  // the last copy of the pointer goes.
+  std::shared_ptr<unsigned char> Take() {
+    unsigned char* slot = nullptr;
+    {
+      std::lock_guard lock(mutex_);
+      if (free_.empty()) Grow();
+      slot = free_.back();
+      free_.pop_back();
+    }
+    return std::shared_ptr<unsigned char>(slot, [pool = shared_from_this()](unsigned char* p) {
+      std::lock_guard lock(pool->mutex_);
+      pool->free_.push_back(p);
+    });
+  }
+
+ private:
+  void Grow() {
+    constexpr std::size_t kHuge = std::size_t{2} << 20;
+    const std::size_t bytes = std::max(kHuge, (slot_ + kHuge - 1) / kHuge * kHuge);
+    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    madvise(p, bytes, MADV_HUGEPAGE);  // advice only
+    chunks_.emplace_back(p, bytes);
+    for (std::size_t k = bytes / slot_; k-- > 0;) free_.push_back(static_cast<unsigned char*>(p) + k * slot_);
+  }
+
+  const std::size_t slot_;
+  std::mutex mutex_;
+  std::vector<unsigned char*> free_;
+  std::vector<std::pair<void*, std::size_t>> chunks_;
+};
+
 // The pixels of a TIFF that libtiff decodes (compressed, or laid out so
 // that Map cannot read it in place): strips or tiles decoded into blocks,
 // by many threads at once, each with a libtiff handle of its own (one
@@ -564,6 +615,8 @@ struct RasterSource::Impl {
   // key's, or its band's for a whole band, modulo their number).
   std::unique_ptr<TiffPixels> decoded;
   std::array<std::mutex, 16> region_mutex;
+  // Memory for the blocks of decoded reads (all but mapped files).
+  std::shared_ptr<BlockPool> pool;
 
   void Insert(long long key, std::shared_ptr<const RasterBlock> block) {
     std::lock_guard lock(cache_mutex);
@@ -770,6 +823,11 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
 
   // Blocks: see BlockSizeFor.
   source->block_size_ = BlockSizeFor(spec.tiled, spec.tile_width, spec.tile_height);
+  {
+    const std::size_t stored_sample = spec.type == SampleType::kFloat64 ? 4 : StoredSampleBytes(spec.type);
+    impl.pool = std::make_shared<BlockPool>(static_cast<std::size_t>(source->block_size_) *
+                                            source->block_size_ * spec.channels * stored_sample);
+  }
   if (spec.format == "tiff" && !impl.decoded) {
     impl.mapped = premapped ? premapped : MappedPixels::Map(path, spec, source->block_size_);
     if (impl.mapped) impl.budget = std::min(impl.budget, kMappedCacheBytes);
@@ -844,17 +902,23 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
   const int x1 = by_tiles ? std::min(spec_.width, x0 + b) : spec_.width;
   const int w = x1 - x0, h = y1 - y0, nc = spec_.channels;
   const std::size_t count = static_cast<std::size_t>(w) * h * nc;
-  // A tiled read of one block's region goes straight into the block (no
-  // copy, no second set of fresh pages); other reads are cut up below.
+  // A tiled read of one block's region goes straight into a block's slot
+  // (no copy); other reads go to this thread's scratch and are cut up
+  // below (float64: narrowed on the way).
   const bool direct = by_tiles && spec_.type != SampleType::kFloat64;
-  auto block = direct ? std::make_shared<RasterBlock>() : nullptr;
-  std::vector<unsigned char> raw;
-  std::vector<unsigned char>& target = direct ? block->data : raw;
-  target.resize(count * impl.file_sample_bytes);
+  std::shared_ptr<unsigned char> slot = direct ? impl.pool->Take() : nullptr;
+  // The scratch is kept for the thread's next read up to 64 MiB (a band of
+  // 256 rows of a 65536-pixel-wide RGBA raster); larger reads get their own.
+  thread_local std::vector<unsigned char> kept;
+  std::vector<unsigned char> own;
+  const std::size_t read_bytes = count * impl.file_sample_bytes;
+  std::vector<unsigned char>& scratch = read_bytes <= (std::size_t{64} << 20) ? kept : own;
+  if (!direct && scratch.size() < read_bytes) scratch.resize(read_bytes);
+  unsigned char* target = direct ? slot.get() : scratch.data();
   std::string why;
   const bool read_ok =
-      impl.decoded ? impl.decoded->Read(x0, x1, y0, y1, target.data(), &why)
-                   : detail::Oiio().read(impl.input.get(), by_tiles, x0, x1, y0, y1, nc, target.data(), &why);
+      impl.decoded ? impl.decoded->Read(x0, x1, y0, y1, target, &why)
+                   : detail::Oiio().read(impl.input.get(), by_tiles, x0, x1, y0, y1, nc, target, &why);
   if (!read_ok) {
     if (why.empty()) why = "read failed";
     throw InputError(Quote(spec_.path) + ": cannot read pixels of rows " + std::to_string(y0) +
@@ -865,39 +929,41 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
   // float32 range become NaN); other types stay as the file has them.
   const SampleType stored = spec_.type == SampleType::kFloat64 ? SampleType::kFloat32 : spec_.type;
   if (spec_.type == SampleType::kFloat64) {
-    std::vector<unsigned char> narrow(count * 4);
+    // In place: sample k's float32 goes to bytes 4k.., before its float64
+    // at 8k.. and after every sample before it was read.
     bool lost_range = false;
     const float kNaN = std::numeric_limits<float>::quiet_NaN();
     for (std::size_t k = 0; k < count; ++k) {
       double r;
-      std::memcpy(&r, raw.data() + k * 8, 8);
+      std::memcpy(&r, target + k * 8, 8);
       float f = static_cast<float>(r);
       if (spec_.nodata && r == *spec_.nodata) f = kNaN;
       if (std::isfinite(r) && !std::isfinite(f)) {
         lost_range = true;
         f = kNaN;
       }
-      std::memcpy(narrow.data() + k * 4, &f, 4);
+      std::memcpy(target + k * 4, &f, 4);
     }
-    raw.swap(narrow);
     if (lost_range && impl.warn && !impl.warned_range.exchange(true)) {
       impl.warn(Quote(spec_.path) + ": float64 values beyond the float32 range became no data");
     }
   }
   const std::size_t sample = stored == SampleType::kUInt8 ? 1 : stored == SampleType::kFloat32 ? 4 : 2;
   if (direct) {
+    auto block = std::make_shared<RasterBlock>();
     block->x0 = x0;
     block->y0 = y0;
     block->width = w;
     block->height = h;
     block->channels = nc;
     block->type = stored;
-    block->pixels = block->data.data();
+    block->pixels = slot.get();
     block->stride = static_cast<std::size_t>(w) * nc * sample;
+    block->owner = std::move(slot);
     impl.Insert(key, block);
     return block;
   }
-  const std::vector<unsigned char>& values = raw;
+  const unsigned char* values = target;
 
   // Cut the decoded region into blocks and insert them all.
   std::shared_ptr<const RasterBlock> wanted;
@@ -910,14 +976,14 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
     piece->channels = nc;
     piece->type = stored;
     const std::size_t row_bytes = static_cast<std::size_t>(piece->width) * nc * sample;
-    piece->data.resize(row_bytes * h);
-    piece->pixels = piece->data.data();
-    piece->stride = row_bytes;
+    std::shared_ptr<unsigned char> piece_slot = impl.pool->Take();
     for (int row = 0; row < h; ++row) {
-      std::memcpy(piece->data.data() + static_cast<std::size_t>(row) * row_bytes,
-                  values.data() + (static_cast<std::size_t>(row) * w + (cx0 - x0)) * nc * sample,
-                  row_bytes);
+      std::memcpy(piece_slot.get() + static_cast<std::size_t>(row) * row_bytes,
+                  values + (static_cast<std::size_t>(row) * w + (cx0 - x0)) * nc * sample, row_bytes);
     }
+    piece->pixels = piece_slot.get();
+    piece->stride = row_bytes;
+    piece->owner = std::move(piece_slot);
     const long long k = static_cast<long long>(by) * columns + cx0 / b;
     if (k == key) wanted = piece;
     impl.Insert(k, std::move(piece));

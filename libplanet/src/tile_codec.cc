@@ -325,9 +325,26 @@ TileValueRange ElevationTileRange(const TileFormat& format, std::span<const floa
     }
   } else {
     // NaN (no data) fails both comparisons and leaves the range alone.
-    for (const float v : values) {
+    // Four lanes at a time (GCC/Clang vector types: minps/maxps on x86,
+    // which keep exactly these comparisons' semantics).
+    typedef float Lanes __attribute__((vector_size(16)));
+    constexpr std::size_t kLanes = 4;
+    Lanes los = {lo, lo, lo, lo}, his = {hi, hi, hi, hi};
+    const std::size_t whole = values.size() / kLanes * kLanes;
+    for (std::size_t i = 0; i < whole; i += kLanes) {
+      Lanes v;
+      std::memcpy(&v, values.data() + i, sizeof v);
+      los = v < los ? v : los;
+      his = v > his ? v : his;
+    }
+    for (std::size_t i = whole; i < values.size(); ++i) {
+      const float v = values[i];
       lo = v < lo ? v : lo;
       hi = v > hi ? v : hi;
+    }
+    for (std::size_t k = 0; k < kLanes; ++k) {
+      lo = los[k] < lo ? los[k] : lo;
+      hi = his[k] > hi ? his[k] : hi;
     }
   }
   if (lo > hi) lo = hi = std::numeric_limits<float>::quiet_NaN();

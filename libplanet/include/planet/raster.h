@@ -123,9 +123,10 @@ struct RasterOpenOptions {
 /// samples (float64 is narrowed to float32 on read), channel-interleaved,
 /// `width` x `height` pixels from (x0, y0). RasterSource::Decode turns a
 /// pixel into values; keeping the file's type keeps 8-bit imagery at a
-/// quarter of the memory float would take. The samples are the block's own
-/// copy (`data`), or, for an uncompressed TIFF, the file's bytes in place
-/// (mapped into memory; `owner` keeps them mapped).
+/// quarter of the memory float would take. The samples are in memory that
+/// `owner` keeps valid: a slot of the source's block memory (decoded
+/// files), or the file's bytes in place (an uncompressed TIFF, mapped);
+/// or in `data`, for blocks made by hand.
 struct RasterBlock {
   int x0 = 0, y0 = 0, width = 0, height = 0, channels = 0;
   SampleType type = SampleType::kUInt8;  ///< never kFloat64
