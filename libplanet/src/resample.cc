@@ -12,6 +12,8 @@
 #include <thread>
 #include <utility>
 
+#include "simd2.h"
+
 namespace planet {
 namespace {
 
@@ -1006,7 +1008,29 @@ class ChunkResampler {
       // test gives what FootprintOf gives.
       const double period = 2 * half_wrap_;
       const int last = std::min(b, w - 1);
-      for (int i = a; i < last; ++i) {
+      // Two pixels at a time (simd2.h: the same arithmetic lane by lane).
+      using detail::Double2;
+      using detail::Mask2;
+      const Double2 period2 = detail::Splat(period), limit = detail::Splat(2.25);
+      int i = a;
+      for (; i + 2 <= last; i += 2) {
+        Double2 x0, x1, xn0, y0, y1, yn0;
+        std::memcpy(&x0, x + i, 16);
+        std::memcpy(&x1, x + i + 1, 16);
+        std::memcpy(&xn0, xn + i, 16);
+        std::memcpy(&y0, y + i, 16);
+        std::memcpy(&y1, y + i + 1, 16);
+        std::memcpy(&yn0, yn + i, 16);
+        Double2 ax = detail::Abs(x1 - x0), bx = detail::Abs(xn0 - x0);
+        const Double2 ax_other = period2 - ax, bx_other = period2 - bx;
+        ax = ax_other < ax ? ax_other : ax;  // std::min(ax, period - ax)
+        bx = bx_other < bx ? bx_other : bx;
+        const Double2 ay = y1 - y0, by = yn0 - y0;
+        const Mask2 hit = (ax * ax + ay * ay >= limit) | (bx * bx + by * by >= limit);
+        wide[i] = hit[0] != 0;
+        wide[i + 1] = hit[1] != 0;
+      }
+      for (; i < last; ++i) {
         double ax = std::fabs(x[i + 1] - x[i]), bx = std::fabs(xn[i] - x[i]);
         ax = std::min(ax, period - ax);
         bx = std::min(bx, period - bx);
