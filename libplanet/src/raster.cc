@@ -241,6 +241,13 @@ class MappedPixels {
     return origin_ + static_cast<std::uint64_t>(y) * row_bytes_ + static_cast<std::uint64_t>(x) * pixel_;
   }
   const unsigned char* At(std::uint64_t offset) const { return base_ + offset; }
+  // Asks the kernel to read [offset, offset + n) in now (one read ahead of
+  // the first touches, where the file is not in the page cache yet).
+  void Prefetch(std::uint64_t offset, std::uint64_t n) const {
+    const std::uint64_t page = static_cast<std::uint64_t>(sysconf(_SC_PAGESIZE));
+    const std::uint64_t start = offset / page * page, end = std::min<std::uint64_t>(size_, offset + n);
+    if (end > start) madvise(const_cast<unsigned char*>(base_) + start, end - start, MADV_WILLNEED);
+  }
   // Drops the pages wholly inside [offset, offset + n) from this process
   // (they stay in the page cache: a later read maps them again).
   void Release(std::uint64_t offset, std::uint64_t n) const {
@@ -865,6 +872,7 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
       range->map = impl.mapped;
       range->offset = impl.mapped->TileOffset(bx, by);
       range->bytes = block->stride * b;
+      impl.mapped->Prefetch(range->offset, range->bytes);
       block->pixels = impl.mapped->At(range->offset);
       block->owner = std::move(range);
     } else {
@@ -876,6 +884,7 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
         band->map = impl.mapped;
         band->offset = impl.mapped->PixelOffset(0, block->y0);
         band->bytes = static_cast<std::uint64_t>(block->stride) * block->height;
+        impl.mapped->Prefetch(band->offset, band->bytes);
         impl.bands[by] = band;
       }
       block->owner = std::move(band);
