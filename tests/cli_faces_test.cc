@@ -53,9 +53,25 @@ TEST_F(CliFaces, WritesImageryFromAnImageWithoutGeoreferencing) {
   const auto r = RunPlanetTile({"faces", PLANET_DATA_DIR "/marble_bluemarble.jpg", "--global", "-o",
                                 Path("bm"), "--size", "32", "--format", "png"});
   ASSERT_EQ(r.status, 0) << r.err;
+  // A global image without alpha leaves no face pixel transparent: RGB.
   auto in = OIIO::ImageInput::open(Path("bm/face-0.png"));
   ASSERT_TRUE(in);
-  EXPECT_EQ(in->spec().nchannels, 4);
+  EXPECT_EQ(in->spec().nchannels, 3);
+  EXPECT_NE(r.out.find("RGB PNG"), std::string::npos) << r.out;
+  // A regional one leaves the faces outside it transparent: RGBA, alpha 0
+  // there and 255 inside (face 0 is centred on (0, 0), face 2 on the north pole).
+  const auto regional = RunPlanetTile({"faces", PLANET_DATA_DIR "/marble_bluemarble.jpg", "--extent",
+                                       "-30,-30,30,30", "-o", Path("reg"), "--size", "32"});
+  ASSERT_EQ(regional.status, 0) << regional.err;
+  EXPECT_NE(regional.out.find("RGBA TIFF"), std::string::npos) << regional.out;
+  for (const auto& [face, alpha] : {std::pair{0, 255}, std::pair{2, 0}}) {
+    auto tif = OIIO::ImageInput::open(Path("reg/face-" + std::to_string(face) + ".tif"));
+    ASSERT_TRUE(tif);
+    ASSERT_EQ(tif->spec().nchannels, 4);
+    std::vector<std::uint8_t> px(32 * 32 * 4);
+    ASSERT_TRUE(tif->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT8, px.data()));
+    EXPECT_EQ(px[(16 * 32 + 16) * 4 + 3], alpha) << "face " << face;
+  }
 }
 
 TEST_F(CliFaces, BadInputGetsOneMessageAndWritesNothing) {

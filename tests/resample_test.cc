@@ -349,6 +349,24 @@ TEST(LinearToSrgb8, RoundsInSrgbSpace) {
   EXPECT_EQ(LinearToSrgb8(std::nanf("")), 0);
 }
 
+// EncodeRgb8 writes EncodeRgba8's colour bytes without alpha (no data:
+// black), for grey and RGB; alpha channels are refused.
+TEST(EncodeRgb8, IsEncodeRgba8WithoutAlpha) {
+  for (const bool srgb : {false, true}) {
+    const std::vector<float> rgb{0.3f, 0.0f, 1.5f, std::nanf(""), 0.2f, 0.4f, 0.01f, 0.5f, 0.99f, -1, 0.7f, 0.25f};
+    for (const int channels : {1, 3}) {
+      const std::vector<std::uint8_t> rgba = EncodeRgba8(rgb, channels, srgb);
+      std::vector<std::uint8_t> out(rgb.size() / channels * 3);
+      EncodeRgb8(rgb, channels, srgb, out.data());
+      for (std::size_t i = 0; i < out.size() / 3; ++i) {
+        for (int c = 0; c < 3; ++c) EXPECT_EQ(out[i * 3 + c], rgba[i * 4 + c]) << i << " " << c;
+      }
+    }
+  }
+  std::vector<std::uint8_t> out(12);
+  EXPECT_THROW(EncodeRgb8(std::vector<float>(8, 0.5f), 4, true, out.data()), std::invalid_argument);
+}
+
 // Each 8-bit code's value encodes back to that code (sRGB and linear), and
 // rounding imagery to codes is idempotent and keeps no data.
 TEST(Rgba8CodeValue, EncodesBackToItsCode) {

@@ -124,6 +124,20 @@ void EncodeRgba8As(const float* values, std::size_t n, std::uint8_t* out) {
   }
 }
 
+// EncodeRgb8 for NC (1 or 3) channels.
+template <int NC, bool kSrgb>
+void EncodeRgb8As(const float* values, std::size_t n, std::uint8_t* out) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* p = values + i * NC;
+    std::uint8_t* q = out + i * 3;
+    if (p[0] != p[0]) {  // no data: black
+      q[0] = q[1] = q[2] = 0;
+      continue;
+    }
+    for (int c = 0; c < 3; ++c) q[c] = EncodeChannel<kSrgb>(p[NC == 1 ? 0 : c]);
+  }
+}
+
 template <int NC>
 void EncodeRgba8As(const float* values, std::size_t n, bool srgb, std::uint8_t* out) {
   srgb ? EncodeRgba8As<NC, true>(values, n, out) : EncodeRgba8As<NC, false>(values, n, out);
@@ -138,6 +152,19 @@ void EncodeRgba8(std::span<const float> values, int channels, bool srgb, std::ui
     case 2: EncodeRgba8As<2>(values.data(), n, srgb, out); break;
     case 3: EncodeRgba8As<3>(values.data(), n, srgb, out); break;
     default: EncodeRgba8As<4>(values.data(), n, srgb, out); break;
+  }
+}
+
+void EncodeRgb8(std::span<const float> values, int channels, bool srgb, std::uint8_t* out) {
+  if (channels != 1 && channels != 3) {
+    throw std::invalid_argument("EncodeRgb8: " + std::to_string(channels) +
+                                " channels (1 or 3 only: no alpha)");
+  }
+  const std::size_t n = values.size() / channels;
+  if (channels == 1) {
+    srgb ? EncodeRgb8As<1, true>(values.data(), n, out) : EncodeRgb8As<1, false>(values.data(), n, out);
+  } else {
+    srgb ? EncodeRgb8As<3, true>(values.data(), n, out) : EncodeRgb8As<3, false>(values.data(), n, out);
   }
 }
 

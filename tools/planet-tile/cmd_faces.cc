@@ -129,8 +129,15 @@ int RunFaces(const FacesOptions& o) {
     // Each face is resampled in chunks of rows on the worker threads, which
     // also encode them; the chunks are written in order as they complete,
     // so memory holds a few chunks, not whole faces.
-    const int out_channels = raster.imagery ? 4 : spec.channels;
-    const std::size_t pixel_bytes = raster.imagery ? 4 : sizeof(float) * spec.channels;
+    // Imagery is RGBA (transparent where the input has no data), or RGB
+    // where no output pixel can be transparent: an input without alpha or
+    // no data that covers the whole sphere (every longitude, both poles).
+    const GeoReference& g = spec.geo;
+    const bool covers_sphere = g.PeriodColumns(spec.width) > 0 && g.north >= 90 &&
+                               g.north - spec.height * g.lat_step <= -90;
+    const bool opaque = raster.imagery && !spec.has_alpha() && !spec.nodata && covers_sphere;
+    const int out_channels = raster.imagery ? (opaque ? 3 : 4) : spec.channels;
+    const std::size_t pixel_bytes = raster.imagery ? out_channels : sizeof(float) * spec.channels;
     OrderedRows ordered;
     for (Face face = 0; face < kFaceCount; ++face) {
       if (terminal) std::fprintf(stderr, "\rresampling face %d/6", face + 1);
@@ -144,7 +151,10 @@ int RunFaces(const FacesOptions& o) {
                      const std::size_t pixels = static_cast<std::size_t>(o.size) * (y1 - y0);
                      std::vector<std::uint8_t> band = ordered.TakeBuffer();
                      band.resize(pixels * pixel_bytes);
-                     if (raster.imagery) {
+                     if (opaque) {
+                       EncodeRgb8(std::span<const float>(values, pixels * spec.channels),
+                                  spec.channels, spec.srgb, band.data());
+                     } else if (raster.imagery) {
                        EncodeRgba8(std::span<const float>(values, pixels * spec.channels),
                                    spec.channels, spec.srgb, band.data());
                      } else {
@@ -161,7 +171,9 @@ int RunFaces(const FacesOptions& o) {
     fs::rename(partial, out);
     std::printf("wrote 6 faces of %d x %d (%s, %s, %s) to %s in %.2f s (%.1f Mpixel/s)\n", o.size,
                 o.size, mapping.ToString().c_str(), ResampleFilterName(*filter),
-                raster.imagery ? (o.format == "png" ? "RGBA PNG" : "RGBA TIFF") : "float32 TIFF",
+                !raster.imagery ? "float32 TIFF"
+                : opaque        ? (o.format == "png" ? "RGB PNG" : "RGB TIFF")
+                                : (o.format == "png" ? "RGBA PNG" : "RGBA TIFF"),
                 out.string().c_str(),
                 seconds, 6.0 * o.size * o.size / seconds / 1e6);
   } catch (...) {

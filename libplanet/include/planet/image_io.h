@@ -28,6 +28,11 @@ std::vector<std::uint8_t> EncodeRgba8(std::span<const float> values, int channel
 /// can be reused).
 void EncodeRgba8(std::span<const float> values, int channels, bool srgb, std::uint8_t* out);
 
+/// EncodeRgba8 without alpha, into out[0 .. 3 * pixels): for outputs that
+/// are opaque throughout (a global input without alpha or no data).
+/// `channels` 1 (grey, repeated) or 3; no data gives black.
+void EncodeRgb8(std::span<const float> values, int channels, bool srgb, std::uint8_t* out);
+
 /// The value EncodeRgba8 stores as 8-bit code `code`: linear light
 /// SrgbToLinear(code / 255) when `srgb`, else code / 255. EncodeRgba8 of
 /// that value gives `code` back (tested for every code).
