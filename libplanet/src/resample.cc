@@ -653,18 +653,19 @@ class Sampler {
     double acc[NC] = {};
     int count = 0;
     // The samples' offsets along a (fractions of the footprint), once per
-    // footprint rather than once per sample (a division each).
-    // (More samples than the table holds are computed as they come.)
+    // footprint rather than once per sample; by reciprocals, not a division
+    // each. (More samples than the table holds are computed as they come.)
     double fas[kFootprintTable];
     const bool table = na <= kFootprintTable;
+    const double inv_na = 1.0 / na, inv_nb = 1.0 / nb;
     if (table) {
-      for (int a = 0; a < na; ++a) fas[a] = (a + 0.5) / na - 0.5;
+      for (int a = 0; a < na; ++a) fas[a] = (a + 0.5) * inv_na - 0.5;
     }
     for (int b = 0; b < nb; ++b) {
-      const double fb = (b + 0.5) / nb - 0.5;
+      const double fb = (b + 0.5) * inv_nb - 0.5;
       const double rx = fb * bx, ry = fb * by;
       for (int a = 0; a < na; ++a) {
-        const double fa = table ? fas[a] : (a + 0.5) / na - 0.5;
+        const double fa = table ? fas[a] : (a + 0.5) * inv_na - 0.5;
         float sub[NC];
         if (!Point<F, K, kCheck>(t, x + fa * ax + rx, y + fa * ay + ry, sub)) continue;
         for (int c = 0; c < NC; ++c) acc[c] += sub[c];
