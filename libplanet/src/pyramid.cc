@@ -138,7 +138,30 @@ void MipQuarterOpaque(const float* child, float* parent, int n, int ox, int oy) 
     const float* top = child + static_cast<std::size_t>(2 * j) * row;
     const float* bottom = top + row;
     float* out = parent + ((oy + j) * static_cast<std::size_t>(n) + ox) * NC;
-    for (int i = 0; i < n / 2; ++i) {
+    int i = 0;
+    if constexpr (NC == 1) {
+      // Four parent pixels at a time (GCC/Clang vector types): the same
+      // operations in the same order, lane by lane.
+      typedef float F4 __attribute__((vector_size(16)));
+      typedef float F8 __attribute__((vector_size(32)));
+      const F4 zero = {0, 0, 0, 0}, one = {1, 1, 1, 1}, nan4 = {nan, nan, nan, nan};
+      for (; i + 4 <= n / 2; i += 4) {
+        F8 t, b;
+        std::memcpy(&t, top + 2 * i, sizeof t);
+        std::memcpy(&b, bottom + 2 * i, sizeof b);
+        const F4 q[4] = {__builtin_shufflevector(t, t, 0, 2, 4, 6), __builtin_shufflevector(t, t, 1, 3, 5, 7),
+                         __builtin_shufflevector(b, b, 0, 2, 4, 6), __builtin_shufflevector(b, b, 1, 3, 5, 7)};
+        F4 sum = zero, count = zero;
+        for (int k = 0; k < 4; ++k) {
+          const auto valid = q[k] == q[k];
+          sum += valid ? q[k] : zero;
+          count += valid ? one : zero;
+        }
+        const F4 mean = count > zero ? sum / count : nan4;
+        std::memcpy(out + i, &mean, sizeof mean);
+      }
+    }
+    for (; i < n / 2; ++i) {
       const float* q[4] = {top + 2 * i * NC, top + (2 * i + 1) * NC, bottom + 2 * i * NC,
                            bottom + (2 * i + 1) * NC};
       bool valid[4];
