@@ -639,7 +639,47 @@ class Sampler {
   template <ResampleFilter F, Taps K, bool kCheck>
   void Run(const double* xs, const double* ys, int n, float* out) {
     const TapDecoder t = TapsOfDecoder();
-    for (int i = 0; i < n; ++i) {
+    int i = 0;
+    if constexpr (F == ResampleFilter::kBilinear && K != Taps::kGeneral) {
+      // Two points at a time: their tap positions and weights in vector
+      // lanes (simd2.h: lane by lane what Point computes), the taps
+      // themselves as Point reads them; a pair that leaves the current
+      // block goes through Point.
+      using detail::Double2;
+      using detail::Int2;
+      typedef float Float2 __attribute__((vector_size(8)));
+      const Double2 half = detail::Splat(0.5);
+      for (; i + 2 <= n; i += 2) {
+        Double2 x, y;
+        std::memcpy(&x, xs + i, 16);
+        std::memcpy(&y, ys + i, 16);
+        const Double2 fx = x - half, fy = y - half;
+        // Floor: truncate, then one less where that rounded up.
+        const Int2 tx = detail::TruncateToInt(fx), ty = detail::TruncateToInt(fy);
+        const Int2 ix = tx + __builtin_convertvector(fx < __builtin_convertvector(tx, Double2), Int2);
+        const Int2 iy = ty + __builtin_convertvector(fy < __builtin_convertvector(ty, Double2), Int2);
+        if (!InBlock(ix[0], iy[0], 1) || !InBlock(ix[1], iy[1], 1)) {
+          for (int k = i; k < i + 2; ++k) {
+            float v[NC];
+            const bool valid = Point<F, K, kCheck>(t, xs[k], ys[k], v);
+            Store(valid, v, out + static_cast<std::size_t>(k) * NC);
+          }
+          continue;
+        }
+        const Float2 wx = __builtin_convertvector(fx - __builtin_convertvector(ix, Double2), Float2);
+        const Float2 wy = __builtin_convertvector(fy - __builtin_convertvector(iy, Double2), Float2);
+        for (int l = 0; l < 2; ++l) {
+          float v[NC];
+          float* o = out + static_cast<std::size_t>(i + l) * NC;
+          if (Bilinear<K, kCheck>(t, InCurrent<K>(ix[l], iy[l]), wx[l], wy[l], v)) {
+            Store(true, v, o);
+          } else {
+            Store(Sample(xs[i + l], ys[i + l], v), v, o);  // a tap is not valid
+          }
+        }
+      }
+    }
+    for (; i < n; ++i) {
       float v[NC];
       const bool valid = Point<F, K, kCheck>(t, xs[i], ys[i], v);
       Store(valid, v, out + static_cast<std::size_t>(i) * NC);
@@ -786,18 +826,35 @@ class Sampler {
       } else {
         return Sample(x, y, out);
       }
-      float tap[4][NC];
-      for (int k = 0; k < 4; ++k) {
-        if (!Decode<K, kCheck>(t, p[k], tap[k])) return Sample(x, y, out);
-      }
       const float wx = static_cast<float>(fx - ix), wy = static_cast<float>(fy - iy);
-      for (int c = 0; c < NC; ++c) {
-        const float top = tap[0][c] + wx * (tap[1][c] - tap[0][c]);
-        const float bottom = tap[2][c] + wx * (tap[3][c] - tap[2][c]);
-        out[c] = top + wy * (bottom - top);
-      }
+      if (!Mix4<K, kCheck>(t, p, wx, wy, out)) return Sample(x, y, out);
       return true;
     }
+  }
+  // The bilinear mix of the four taps at p[0..3] (top left, top right,
+  // bottom left, bottom right) with weights wx, wy, into out; false (out
+  // undefined) where a tap is not valid.
+  template <Taps K, bool kCheck>
+  [[gnu::always_inline]] static bool Mix4(const TapDecoder& t, const unsigned char* const p[4], float wx,
+                                          float wy, float* out) {
+    float tap[4][NC];
+    for (int k = 0; k < 4; ++k) {
+      if (!Decode<K, kCheck>(t, p[k], tap[k])) return false;
+    }
+    for (int c = 0; c < NC; ++c) {
+      const float top = tap[0][c] + wx * (tap[1][c] - tap[0][c]);
+      const float bottom = tap[2][c] + wx * (tap[3][c] - tap[2][c]);
+      out[c] = top + wy * (bottom - top);
+    }
+    return true;
+  }
+  // Mix4 of the 2 x 2 pixels from p0 in the current block.
+  template <Taps K, bool kCheck>
+  [[gnu::always_inline]] bool Bilinear(const TapDecoder& t, const unsigned char* p0, float wx, float wy,
+                                       float* out) const {
+    constexpr std::size_t kPixel = NC * kSampleBytes<K>;
+    const unsigned char* const p[4] = {p0, p0 + kPixel, p0 + stride_, p0 + stride_ + kPixel};
+    return Mix4<K, kCheck>(t, p, wx, wy, out);
   }
 
   // The row of the pixel under y; y = height exactly (latitude -90 at the
