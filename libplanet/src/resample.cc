@@ -640,49 +640,55 @@ class Sampler {
   void Run(const double* xs, const double* ys, int n, float* out) {
     const TapDecoder t = TapsOfDecoder();
     int i = 0;
-    if constexpr (F == ResampleFilter::kBilinear && K != Taps::kGeneral) {
-      // Two points at a time: their tap positions and weights in vector
-      // lanes (simd2.h: lane by lane what Point computes), the taps
-      // themselves as Point reads them; a pair that leaves the current
-      // block goes through Point.
-      using detail::Double2;
-      using detail::Int2;
-      typedef float Float2 __attribute__((vector_size(8)));
-      const Double2 half = detail::Splat(0.5);
+    if constexpr (kPairs<F, K>) {
       for (; i + 2 <= n; i += 2) {
-        Double2 x, y;
-        std::memcpy(&x, xs + i, 16);
-        std::memcpy(&y, ys + i, 16);
-        const Double2 fx = x - half, fy = y - half;
-        // Floor: truncate, then one less where that rounded up.
-        const Int2 tx = detail::TruncateToInt(fx), ty = detail::TruncateToInt(fy);
-        const Int2 ix = tx + __builtin_convertvector(fx < __builtin_convertvector(tx, Double2), Int2);
-        const Int2 iy = ty + __builtin_convertvector(fy < __builtin_convertvector(ty, Double2), Int2);
-        if (!InBlock(ix[0], iy[0], 1) || !InBlock(ix[1], iy[1], 1)) {
-          for (int k = i; k < i + 2; ++k) {
-            float v[NC];
-            const bool valid = Point<F, K, kCheck>(t, xs[k], ys[k], v);
-            Store(valid, v, out + static_cast<std::size_t>(k) * NC);
-          }
-          continue;
-        }
-        const Float2 wx = __builtin_convertvector(fx - __builtin_convertvector(ix, Double2), Float2);
-        const Float2 wy = __builtin_convertvector(fy - __builtin_convertvector(iy, Double2), Float2);
-        for (int l = 0; l < 2; ++l) {
-          float v[NC];
-          float* o = out + static_cast<std::size_t>(i + l) * NC;
-          if (Bilinear<K, kCheck>(t, InCurrent<K>(ix[l], iy[l]), wx[l], wy[l], v)) {
-            Store(true, v, o);
-          } else {
-            Store(Sample(xs[i + l], ys[i + l], v), v, o);  // a tap is not valid
-          }
-        }
+        float v[2][NC];
+        bool valid[2];
+        PointPair<F, K, kCheck>(t, xs + i, ys + i, v, valid);
+        Store(valid[0], v[0], out + static_cast<std::size_t>(i) * NC);
+        Store(valid[1], v[1], out + static_cast<std::size_t>(i + 1) * NC);
       }
     }
     for (; i < n; ++i) {
       float v[NC];
       const bool valid = Point<F, K, kCheck>(t, xs[i], ys[i], v);
       Store(valid, v, out + static_cast<std::size_t>(i) * NC);
+    }
+  }
+
+  // Whether PointPair serves filter F with taps K.
+  template <ResampleFilter F, Taps K>
+  static constexpr bool kPairs = F == ResampleFilter::kBilinear && K != Taps::kGeneral;
+
+  // Point at (xs[0], ys[0]) and (xs[1], ys[1]) into v[0], v[1] (valid[l]
+  // as Point returns it): the tap positions and weights of both in vector
+  // lanes (simd2.h: lane by lane what Point computes), the taps as Point
+  // reads them; a pair that leaves the current block goes through Point.
+  template <ResampleFilter F, Taps K, bool kCheck>
+  [[gnu::always_inline]] void PointPair(const TapDecoder& t, const double* xs, const double* ys,
+                                        float (*v)[NC], bool* valid) {
+    using detail::Double2;
+    using detail::Int2;
+    typedef float Float2 __attribute__((vector_size(8)));
+    const Double2 half = detail::Splat(0.5);
+    Double2 x, y;
+    std::memcpy(&x, xs, 16);
+    std::memcpy(&y, ys, 16);
+    const Double2 fx = x - half, fy = y - half;
+    // Floor: truncate, then one less where that rounded up.
+    const Int2 tx = detail::TruncateToInt(fx), ty = detail::TruncateToInt(fy);
+    const Int2 ix = tx + __builtin_convertvector(fx < __builtin_convertvector(tx, Double2), Int2);
+    const Int2 iy = ty + __builtin_convertvector(fy < __builtin_convertvector(ty, Double2), Int2);
+    if (!InBlock(ix[0], iy[0], 1) || !InBlock(ix[1], iy[1], 1)) {
+      valid[0] = Point<F, K, kCheck>(t, xs[0], ys[0], v[0]);
+      valid[1] = Point<F, K, kCheck>(t, xs[1], ys[1], v[1]);
+      return;
+    }
+    const Float2 wx = __builtin_convertvector(fx - __builtin_convertvector(ix, Double2), Float2);
+    const Float2 wy = __builtin_convertvector(fy - __builtin_convertvector(iy, Double2), Float2);
+    for (int l = 0; l < 2; ++l) {
+      valid[l] = Bilinear<K, kCheck>(t, InCurrent<K>(ix[l], iy[l]), wx[l], wy[l], v[l]) ||
+                 Sample(xs[l], ys[l], v[l]);  // a tap is not valid: the general way
     }
   }
 
@@ -704,7 +710,24 @@ class Sampler {
     for (int b = 0; b < nb; ++b) {
       const double fb = (b + 0.5) * inv_nb - 0.5;
       const double rx = fb * bx, ry = fb * by;
-      for (int a = 0; a < na; ++a) {
+      int a = 0;
+      if constexpr (kPairs<F, K>) {
+        if (table) {
+          for (; a + 2 <= na; a += 2) {
+            const double xs[2] = {x + fas[a] * ax + rx, x + fas[a + 1] * ax + rx};
+            const double ys[2] = {y + fas[a] * ay + ry, y + fas[a + 1] * ay + ry};
+            float sub[2][NC];
+            bool valid[2];
+            PointPair<F, K, kCheck>(t, xs, ys, sub, valid);
+            for (int l = 0; l < 2; ++l) {
+              if (!valid[l]) continue;
+              for (int c = 0; c < NC; ++c) acc[c] += sub[l][c];
+              ++count;
+            }
+          }
+        }
+      }
+      for (; a < na; ++a) {
         const double fa = table ? fas[a] : (a + 0.5) * inv_na - 0.5;
         float sub[NC];
         if (!Point<F, K, kCheck>(t, x + fa * ax + rx, y + fa * ay + ry, sub)) continue;
