@@ -84,6 +84,7 @@ std::string ValidationError(Face face, int level, std::uint64_t x, std::uint64_t
     return "level " + std::to_string(level) + " is out of range 0.." + std::to_string(kMaxLevel);
   }
   const std::uint64_t n = std::uint64_t{1} << level;
+  if (x < n && y < n) return {};  // valid: no strings built (2 M keys a pyramid build)
   const std::string range =
       " is out of range 0.." + std::to_string(n - 1) + " at level " + std::to_string(level);
   if (x >= n) return "x " + std::to_string(x) + range;
