@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <atomic>
 #include <bit>
+#include <climits>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -306,12 +307,29 @@ class LatticeCoordinates {
   }
 
   // Fills xs[0..width + 2), ys with lattice row r (a row Plan covered; only
-  // the planned cells' columns); in a global raster x is wrapped into
-  // [0, period).
-  void Row(int r, double* xs, double* ys) {
+  // the planned cells' columns, and with `spans` at least the columns in
+  // them, each with the value it has in the whole row); in a global raster
+  // x is wrapped into [0, period).
+  void Row(int r, double* xs, double* ys, std::span<const std::pair<int, int>> spans = {}) {
     for (const Band& band : top_) {
       if (r < band.r0 || r > band.r1) continue;
-      for (int cell : band.cells) Eval(cell, r, xs, ys);
+      for (int cell : band.cells) {
+        if (spans.empty()) {
+          Eval(cell, r, xs, ys);
+          continue;
+        }
+        // Once per cell, in the same order as for the whole row: cells that
+        // meet share their boundary column, which the later one writes.
+        const Cell& c = cells_[cell];
+        int lo = INT_MAX, hi = INT_MIN;
+        for (const auto& [first, last] : spans) {
+          if (first <= c.c1 && last >= c.c0) {
+            lo = std::min(lo, first);
+            hi = std::max(hi, last);
+          }
+        }
+        if (lo <= hi) Eval(cell, r, xs, ys, lo, hi);
+      }
       break;
     }
     if (period_ > 0) {
@@ -483,7 +501,10 @@ class LatticeCoordinates {
     return index;
   }
 
-  void Eval(int index, int r, double* xs, double* ys) {
+  // Lattice row r of cell `index` into xs, ys: columns [lo, hi] of it
+  // (quadratic cells; a row-by-row cell always gives its whole row, whose
+  // exact points depend on where it starts).
+  void Eval(int index, int r, double* xs, double* ys, int lo = 0, int hi = INT_MAX) {
     const Cell& cell = cells_[index];
     switch (cell.kind) {
       case Kind::kQuadratic: {
@@ -502,7 +523,8 @@ class LatticeCoordinates {
         const double Cy = ((cy[1] - cy[0]) / fm - (cy[2] - cy[0])) / (fm - 1);
         const double By = (cy[2] - cy[0]) - Cy;
         const double inv = 1.0 / (cell.c1 - cell.c0);
-        for (int k = cell.c0; k <= cell.c1; ++k) {
+        const int k1 = std::min(cell.c1, hi);
+        for (int k = std::max(cell.c0, lo); k <= k1; ++k) {
           const double f = (k - cell.c0) * inv;
           xs[k] = cx[0] + f * (Bx + f * Cx);
           ys[k] = cy[0] + f * (By + f * Cy);
@@ -512,8 +534,8 @@ class LatticeCoordinates {
       case Kind::kSplit: {
         const int top = r <= cell.rm ? 0 : 2;
         const int left = cell.children[top], right = cell.children[top + 1];
-        Eval(left, r, xs, ys);
-        Eval(right, r, xs, ys);
+        Eval(left, r, xs, ys, lo, hi);
+        Eval(right, r, xs, ys, lo, hi);
         break;
       }
       case Kind::kRows:
@@ -1027,14 +1049,29 @@ class ChunkResampler {
     }
     int band_start = j0;
     lattice_.Plan(j0 - 1, j1, spans);
+    // With rects, only the lattice rows a rect's pixels need (their own and
+    // the two beside them) and, in each, only the columns of the rects that
+    // need it (a tile's side strips need every row, but two columns of it).
+    std::vector<std::pair<int, int>> row_spans;
+    auto lattice_row = [&](int r, Row* row) {
+      if (rects.empty()) {
+        lattice_.Row(r, row->x.data(), row->y.data());
+        return;
+      }
+      row_spans.clear();
+      for (const PixelRect& rect : rects) {
+        if (r >= rect.y0 - 1 && r <= rect.y1 && rect.x0 < rect.x1) row_spans.emplace_back(rect.x0, rect.x1 + 1);
+      }
+      if (!row_spans.empty()) lattice_.Row(r, row->x.data(), row->y.data(), row_spans);
+    };
     // Coordinate rows j - 1, j, j + 1 in turn.
     Row* prev = &rows_[0];
     Row* cur = &rows_[1];
     Row* next = &rows_[2];
-    lattice_.Row(j0 - 1, prev->x.data(), prev->y.data());
-    lattice_.Row(j0, cur->x.data(), cur->y.data());
+    lattice_row(j0 - 1, prev);
+    lattice_row(j0, cur);
     for (int j = j0; j < j1; ++j) {
-      lattice_.Row(j + 1, next->x.data(), next->y.data());
+      lattice_row(j + 1, next);
       float* row = out + static_cast<std::size_t>(j - band_start) * w * NC;
       const Rows r{j, cur, next, prev};
       if (rects.empty()) {
