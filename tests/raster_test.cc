@@ -30,6 +30,19 @@ class RasterTest : public testing::TempDirTest {
     }
     return t;
   }
+  // A w x h float raster of the whole longitude range (square pixels of
+  // 360 / w degrees), value f(x, y).
+  template <typename F>
+  static TestTiff Field(int w, int h, F f) {
+    TestTiff t;
+    t.width = w;
+    t.height = h;
+    t.lon_step = t.lat_step = 360.0 / w;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) t.values.push_back(f(x, y));
+    }
+    return t;
+  }
   std::string OpenError(const std::string& path, const RasterOpenOptions& o = {}) {
     try {
       RasterSource::Open(path, o);
@@ -239,13 +252,7 @@ TEST_F(RasterTest, CompressedFilesReadAsTheUncompressedOne) {
 // Many threads read the blocks of one compressed file at once: each block
 // is decoded once and holds the file's values.
 TEST_F(RasterTest, CompressedBlocksDecodeOnceUnderManyReaders) {
-  TestTiff t;
-  t.width = 1536;
-  t.height = 512;
-  t.lon_step = t.lat_step = 360.0 / 1536;
-  for (int y = 0; y < t.height; ++y) {
-    for (int x = 0; x < t.width; ++x) t.values.push_back(x + 1536.0 * y);
-  }
+  TestTiff t = Field(1536, 512, [](int x, int y) { return x + 1536.0 * y; });
   t.tile = 256;
   t.compression = COMPRESSION_ADOBE_DEFLATE;
   WriteTestTiff(Path("z.tif"), t);
@@ -271,13 +278,7 @@ TEST_F(RasterTest, CompressedBlocksDecodeOnceUnderManyReaders) {
 // A compressed file whose data is damaged: one clear error naming the file
 // and the rows, when its pixels are read.
 TEST_F(RasterTest, DamagedCompressedDataIsOneClearError) {
-  TestTiff t;
-  t.width = 512;
-  t.height = 256;
-  t.lon_step = t.lat_step = 360.0 / 512;
-  for (int y = 0; y < t.height; ++y) {
-    for (int x = 0; x < t.width; ++x) t.values.push_back(std::sin(x * 0.05) * std::cos(y * 0.03) * 500);
-  }
+  TestTiff t = Field(512, 256, [](int x, int y) { return std::sin(x * 0.05) * std::cos(y * 0.03) * 500; });
   t.tile = 256;
   t.compression = COMPRESSION_ADOBE_DEFLATE;
   WriteTestTiff(Path("z.tif"), t);
