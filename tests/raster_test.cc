@@ -216,8 +216,10 @@ TEST_F(RasterTest, CompressedFilesReadAsTheUncompressedOne) {
     for (int y = 0; y < t.height; ++y) {
       for (int x = 0; x < t.width; ++x) {
         for (int ch = 0; ch < c.channels; ++ch) {
-          const double v = std::sin(x * 0.01 + ch) * 1000 + y;
-          t.values.push_back(c.bits == 8 ? std::fmod(std::fabs(v), 256.0) : v);
+          const double v = std::sin(x * 0.01 + ch) * 1000 + y;  // -1000..1299
+          t.values.push_back(c.bits == 8                       ? std::fmod(std::fabs(v), 256.0)
+                             : c.format == SAMPLEFORMAT_UINT ? v + 1000  // unsigned: 0..2299
+                                                             : v);
         }
       }
     }

@@ -404,8 +404,12 @@ class TiffPixels {
         const bool whole = cx0 == px && cx1 == px + tw && cy0 == py && cy1 == py + rows &&
                            out_row == piece_row;
         const auto bytes = static_cast<tmsize_t>(piece_row * static_cast<std::size_t>(rows));
-        unsigned char* dst = out + static_cast<std::size_t>(py - y0) * out_row;
-        if (!whole) {
+        // (A piece that starts above y0 is never whole: out + its offset
+        // is only formed for whole pieces.)
+        unsigned char* dst = nullptr;
+        if (whole) {
+          dst = out + static_cast<std::size_t>(py - y0) * out_row;
+        } else {
           scratch.resize(static_cast<std::size_t>(bytes));
           dst = scratch.data();
         }
