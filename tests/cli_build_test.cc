@@ -210,7 +210,10 @@ TEST_F(CliBuild, KilledDirectoryBuildsResumeToTheSameBytesFromEveryKillPoint) {
   const KillPoint points[] = {
       {"early", [](const fs::path& s) { return fs::exists(s); }},
       {"middle", [](const fs::path& s) { return CountFiles(s, ".f32s") >= 40; }},
-      {"late", [](const fs::path& s) { return CountFiles(s, ".f32s") >= 440; }},  // of 510
+      // Of 510: the deepest level's 384 come first, and the coarser 126 go by
+      // too fast to catch (a poll scans the directory) now that the build is
+      // quicker: late is in the deepest level's last sixth.
+      {"late", [](const fs::path& s) { return CountFiles(s, ".f32s") >= 320; }},
   };
   for (const KillPoint& point : points) {
     SCOPED_TRACE(point.name);
