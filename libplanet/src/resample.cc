@@ -150,6 +150,10 @@ inline double Unwrap(double period, double from, double x) {
 constexpr int kSpan = 64;
 // Widest coordinate cell, lattice columns (cells are as tall as a chunk).
 constexpr int kCellColumns = 128;
+// Cells crossing a face diagonal narrower than this go row by row (narrower
+// strips compute more points exactly: 8 columns cost 30% more exact points
+// in a full build than 64).
+constexpr int kDiagonalColumns = 64;
 
 // Fills xs[0..n), ys[0..n) with the raster pixel coordinates of the image
 // points (s0 + i ds, t), i in [0, n). The exact chain runs at both ends and
@@ -269,8 +273,9 @@ void PixelCoordinateRow(const PixelChain& chain, Face face, double s0, double ds
 // max_error / 2; otherwise the cell splits into four, down to cells under 8
 // lattice steps, whose rows go through PixelCoordinateRow. A cell past a face
 // edge (tile borders) goes row by row at once; one crossing a diagonal
-// splits (without checking) down to that size, so that only a strip of small
-// cells along the diagonal goes row by row. So the exact chain runs about 25
+// splits (without checking) until under kDiagonalColumns wide, so that only a
+// strip of cells along the diagonal goes row by row (its rows interpolate on
+// either side of the diagonal). So the exact chain runs about 25
 // times per cell (128 x 129 pixels for a chunk of 128 rows), not 4 times per 64
 // pixels of every row.
 class LatticeCoordinates {
@@ -333,14 +338,22 @@ class LatticeCoordinates {
       break;
     }
     if (period_ > 0) {
-      for (int k = 0; k < columns_; ++k) {
-        double x = xs[k];
-        if (x < 0) {
-          x += period_;
-        } else if (x >= period_) {
-          x -= period_;
+      // Only the columns asked for (edge strips need a few of the row's).
+      auto wrap = [&](int k0, int k1) {
+        for (int k = std::max(k0, 0); k <= std::min(k1, columns_ - 1); ++k) {
+          double x = xs[k];
+          if (x < 0) {
+            x += period_;
+          } else if (x >= period_) {
+            x -= period_;
+          }
+          xs[k] = x;
         }
-        xs[k] = x;
+      };
+      if (spans.empty()) {
+        wrap(0, columns_ - 1);
+      } else {
+        for (const auto& [first, last] : spans) wrap(first, last);
       }
     }
   }
@@ -375,7 +388,12 @@ class LatticeCoordinates {
   std::vector<int> Breaks(int lo, int hi, bool rows) const {
     std::vector<int> b = {lo, hi};
     if (!rows) {
-      for (int k = lo + kCellColumns; k < hi; k += kCellColumns) b.push_back(k);
+      // Every kCellColumns, but for a last sliver under 8 columns, which
+      // joins the cell before it (a grid of 256 pixels has 258 lattice
+      // columns: cells of 128 and 129, not 128 + 128 + 2 that go row by row).
+      for (int k = lo + kCellColumns; k < hi; k += kCellColumns) {
+        if (hi - k >= 8) b.push_back(k);
+      }
     }
     for (double line : {0.0, 0.5, 1.0}) {
       // Fractional index of the line.
@@ -423,7 +441,9 @@ class LatticeCoordinates {
     const int cm = (c0 + c1) / 2, rm = (r0 + r1) / 2;
     if (CrossesDiagonal(c0, c1, r0, r1)) {
       // Split until the quarters off the diagonal are smooth; those on it
-      // end up row by row, a strip along the diagonal.
+      // go row by row once under kDiagonalColumns wide, a strip along the
+      // diagonal (whose rows interpolate on either side of it).
+      if (c1 - c0 < kDiagonalColumns) return index;
       int children[4];
       children[0] = Build(c0, cm, r0, rm, nullptr);
       children[1] = Build(cm, c1, r0, rm, nullptr);

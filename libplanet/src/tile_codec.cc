@@ -12,6 +12,7 @@
 #include <cstring>
 #include <limits>
 #include <stdexcept>
+#include <utility>
 
 #include "planet/raster.h"
 #include "planet/store.h"
@@ -25,11 +26,16 @@ static_assert(std::endian::native == std::endian::little,
 // Deflate level (libdeflate) of PNG and deflate tiles: level 1 is ~2x faster
 // than level 2 for 5% more bytes.
 constexpr int kZlibLevel = 1;
-// Zstandard level -5 (a fast level): about a third of the time of level 1
-// per 258^2 float tile for 12% more bytes (the low mantissa planes are
-// noise that level 1 spends its time on). On four SRTM tiles (zstd -b):
-// -3 682 MB/s, ratio 1.678; -5 959 MB/s, 1.637; -7 1050 MB/s, 1.602.
-constexpr int kZstdLevel = -5;
+// Zstandard: level -3 (a fast level) with a hash table of 2^8 entries (it
+// stays in L1: the default for these sizes, 2^14, misses the cache on every
+// probe) and matches of 7 bytes or more (shorter ones rarely pay on byte
+// planes). On 300 SRTM tiles (bench: one thread, same machine, same run):
+// level -5 78-79 ms, 51.7 MB; this 55-56 ms, 52.0 MB; level -5 with these
+// tables 48 ms, 53.1 MB. (Level -3 with default tables: 682 MB/s.) The
+// frames are ordinary ones: readers need nothing new.
+constexpr int kZstdLevel = -3;
+constexpr int kZstdHashLog = 8;
+constexpr int kZstdMinMatch = 7;
 
 // Byte planes of little-endian float32 samples (and back): exponents and
 // high mantissa bytes of terrain vary slowly, and compress to little.
@@ -72,10 +78,22 @@ libdeflate_compressor* Compressor(int level) {
 ZSTD_CCtx* ZstdContext() {
   struct Holder {
     ZSTD_CCtx* c = ZSTD_createCCtx();
+    bool set = false;
     ~Holder() { ZSTD_freeCCtx(c); }
   };
   thread_local Holder h;
   if (!h.c) throw std::runtime_error("zstd: out of memory");
+  if (!h.set) {
+    // Sticky: every frame of this context is made with them.
+    for (const auto& [param, value] : {std::pair{ZSTD_c_compressionLevel, kZstdLevel},
+                                       std::pair{ZSTD_c_hashLog, kZstdHashLog},
+                                       std::pair{ZSTD_c_minMatch, kZstdMinMatch}}) {
+      if (ZSTD_isError(ZSTD_CCtx_setParameter(h.c, param, value))) {
+        throw std::runtime_error("zstd: cannot set compression parameters");
+      }
+    }
+    h.set = true;
+  }
   return h.c;
 }
 
@@ -383,7 +401,7 @@ EncodedTile EncodeElevationTile(const TileFormat& format, std::span<const float>
     if (frame.size() < ZSTD_compressBound(n)) frame.resize(ZSTD_compressBound(n));
     SplitPlanes(raw, values.size(), planes.data());
     const std::size_t len =
-        ZSTD_compressCCtx(ZstdContext(), frame.data(), frame.size(), planes.data(), n, kZstdLevel);
+        ZSTD_compress2(ZstdContext(), frame.data(), frame.size(), planes.data(), n);
     if (ZSTD_isError(len)) throw std::runtime_error("zstd: compression failed");
     t.bytes.assign(frame.data(), frame.data() + len);
     return t;
