@@ -165,6 +165,51 @@ TEST_F(ResampleTest, PolesTakeThePoleRows) {
   }
 }
 
+// Near a pole an output pixel covers many input columns (its footprint is
+// a long thin parallelogram along the parallels, sheared where the face's
+// axes run diagonally to them): its box-filter mean of stripes one input
+// column wide, alternating 0 and 100, is their mean (4.5 at most from it
+// here, sheared or not); a sampling that skipped columns (fewer samples
+// along the footprint than input columns under it) would alias them into
+// 0 or 100. (Sampling sheared footprints along their diagonals instead, with
+// as many samples as the diagonals' lengths, took 22 where the cap on
+// samples per axis cut the long diagonal's.)
+TEST_F(ResampleTest, FootprintsNearThePoleAverageStripesOfSingleColumns) {
+  TestTiff t;
+  t.width = 1800;
+  t.height = 900;
+  t.bits = 8;
+  t.sample_format = SAMPLEFORMAT_UINT;
+  t.lon_step = t.lat_step = 0.2;
+  t.rows_per_strip = 64;
+  for (int j = 0; j < t.height; ++j) {
+    for (int i = 0; i < t.width; ++i) t.values.push_back(i % 2 ? 100 : 0);
+  }
+  WriteTestTiff(Path("stripes.tif"), t);
+  auto source = RasterSource::Open(Path("stripes.tif"));
+  const Body sphere = Body::Sphere();
+  const Mapping m(MappingMethod::kQsc);
+  const int n = 128;  // 0.7 degrees a pixel: 3.5 input rows, 3.5 / cos(lat) columns
+  for (Face face : {4, 5}) {
+    const FaceGrid grid = FaceGrid::WholeFace(face, n);
+    const std::vector<float> out = Resample(*source, sphere, m, grid);
+    double worst_diagonal = 0, worst_axis = 0;
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i < n; ++i) {
+        const LatLon ll = PixelLatLon(sphere, m, grid, i, j);
+        if (std::fabs(ll.lat) < 70 || std::fabs(ll.lat) > 89) continue;
+        const double d = std::fabs(out[j * n + i] - 50.0);
+        // Near the face's diagonals the footprints are sheared most.
+        const double s = (i + 0.5) / n - 0.5, tt = (j + 0.5) / n - 0.5;
+        double& worst = std::fabs(std::fabs(s) - std::fabs(tt)) < 0.1 ? worst_diagonal : worst_axis;
+        worst = std::max(worst, d);
+      }
+    }
+    EXPECT_LT(worst_diagonal, 12) << "face " << face;
+    EXPECT_LT(worst_axis, 12) << "face " << face;
+  }
+}
+
 TEST_F(ResampleTest, NodataNeverBleedsAndCoverageFollowsInputPixels) {
   // A constant field with a nodata hole and a NaN pixel: every valid output
   // value is exactly the constant; output inside the hole is NaN.
