@@ -921,10 +921,25 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
       s.neighbour_count = 0;
       TileKey last_key = key;
       const float* from_tile = nullptr;
+      // A tile away from its face's edges copies its border from the eight
+      // tiles around it on the same face, the pixel at the same place a
+      // tile over (what BorderSourcePixel gives there, without its unfolding).
+      const std::uint32_t last_tile = key.tiles_per_side() - 1;
+      const bool inside_face = key.x() > 0 && key.y() > 0 && key.x() < last_tile && key.y() < last_tile;
+      auto source_of = [&](int i, int j) {
+        if (!inside_face) return BorderSourcePixel(key, format.layout, i, j);
+        const int dx = i < b ? -1 : i >= n + b ? 1 : 0, dy = j < b ? -1 : j >= n + b ? 1 : 0;
+        BorderSource r;
+        r.source = TileKey(key.face(), key.level(), static_cast<std::uint32_t>(int(key.x()) + dx),
+                           static_cast<std::uint32_t>(int(key.y()) + dy));
+        r.x = i - b - dx * n;
+        r.y = j - b - dy * n;
+        return r;
+      };
       for (int j = 0; j < size; ++j) {
         const bool inner_row = j >= b && j < n + b;
         for (int i = 0; i < size; i = (inner_row && i == b - 1) ? n + b : i + 1) {
-          const BorderSource src = BorderSourcePixel(key, format.layout, i, j);
+          const BorderSource src = source_of(i, j);
           if (!(src.source == last_key) || (i == 0 && j == 0)) {
             // The tiles this one copies from (border rows alternate
             // between the left and right ones), looked up once each.
