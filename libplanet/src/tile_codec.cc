@@ -26,13 +26,14 @@ static_assert(std::endian::native == std::endian::little,
 // Deflate level (libdeflate) of PNG and deflate tiles: level 1 is ~2x faster
 // than level 2 for 5% more bytes.
 constexpr int kZlibLevel = 1;
-// Zstandard: level -3 (a fast level) with a hash table of 2^8 entries (it
-// stays in L1: the default for these sizes, 2^14, misses the cache on every
-// probe) and matches of 7 bytes or more (shorter ones rarely pay on byte
-// planes). On 300 SRTM tiles (bench: one thread, same machine, same run):
-// level -5 78-79 ms, 51.7 MB; this 55-56 ms, 52.0 MB; level -5 with these
-// tables 48 ms, 53.1 MB. (Level -3 with default tables: 682 MB/s.) The
-// frames are ordinary ones: readers need nothing new.
+// Zstandard: level -3 (a fast level) with a hash table of 2^8 entries, 1
+// KiB (the default for a 266 KB input is 2^13, 32 KiB, which competes with
+// the planes for L1; 2^10 to 2^16 measured slower) and matches of 7 bytes or
+// more (shorter ones rarely pay on byte planes). On 300 SRTM tiles (one
+// thread, one process, one run): level -5 with its own tables (the setting
+// before) 78-79 ms, 51.7 MB; this 55-56 ms, 52.0 MB; level -5 with these
+// tables 48 ms, 53.1 MB. The frames are ordinary ones: readers need nothing
+// new.
 constexpr int kZstdLevel = -3;
 constexpr int kZstdHashLog = 8;
 constexpr int kZstdMinMatch = 7;
