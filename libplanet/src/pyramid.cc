@@ -421,6 +421,20 @@ void InteriorStore::Read(std::size_t slot, float* data) const {
 
 BorderSource BorderSourcePixel(const TileKey& tile, const TileLayout& layout, int i, int j) {
   const int n = layout.tile_size, b = layout.border;
+  // Where the pixel lies in a tile of the same face (the tile itself, or one
+  // of the eight around it), the same place a tile over: what the unfolding
+  // below gives there (pixel centres never lie on a face edge), without it.
+  const int dx = i < b ? -1 : i >= n + b ? 1 : 0, dy = j < b ? -1 : j >= n + b ? 1 : 0;
+  const std::int64_t tx0 = std::int64_t{tile.x()} + dx, ty0 = std::int64_t{tile.y()} + dy;
+  const std::int64_t side = tile.tiles_per_side();
+  if (tx0 >= 0 && ty0 >= 0 && tx0 < side && ty0 < side) {
+    BorderSource r;
+    r.source = TileKey(tile.face(), tile.level(), static_cast<std::uint32_t>(tx0),
+                       static_cast<std::uint32_t>(ty0));
+    r.x = i - b - dx * n;
+    r.y = j - b - dy * n;
+    return r;
+  }
   const double tiles = static_cast<double>(tile.tiles_per_side());
   // Exact: dyadic fractions throughout (n is a power of two).
   const double s = (tile.x() + (i + 0.5 - b) / n) / tiles;
@@ -921,25 +935,10 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
       s.neighbour_count = 0;
       TileKey last_key = key;
       const float* from_tile = nullptr;
-      // A tile away from its face's edges copies its border from the eight
-      // tiles around it on the same face, the pixel at the same place a
-      // tile over (what BorderSourcePixel gives there, without its unfolding).
-      const std::uint32_t last_tile = key.tiles_per_side() - 1;
-      const bool inside_face = key.x() > 0 && key.y() > 0 && key.x() < last_tile && key.y() < last_tile;
-      auto source_of = [&](int i, int j) {
-        if (!inside_face) return BorderSourcePixel(key, format.layout, i, j);
-        const int dx = i < b ? -1 : i >= n + b ? 1 : 0, dy = j < b ? -1 : j >= n + b ? 1 : 0;
-        BorderSource r;
-        r.source = TileKey(key.face(), key.level(), static_cast<std::uint32_t>(int(key.x()) + dx),
-                           static_cast<std::uint32_t>(int(key.y()) + dy));
-        r.x = i - b - dx * n;
-        r.y = j - b - dy * n;
-        return r;
-      };
       for (int j = 0; j < size; ++j) {
         const bool inner_row = j >= b && j < n + b;
         for (int i = 0; i < size; i = (inner_row && i == b - 1) ? n + b : i + 1) {
-          const BorderSource src = source_of(i, j);
+          const BorderSource src = BorderSourcePixel(key, format.layout, i, j);
           if (!(src.source == last_key) || (i == 0 && j == 0)) {
             // The tiles this one copies from (border rows alternate
             // between the left and right ones), looked up once each.
