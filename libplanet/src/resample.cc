@@ -150,6 +150,8 @@ inline double Unwrap(double period, double from, double x) {
 constexpr int kSpan = 64;
 // Widest coordinate cell, lattice columns (cells are as tall as a chunk).
 constexpr int kCellColumns = 128;
+// Cells under this many lattice steps a side go row by row (no biquadratic).
+constexpr int kSmallCell = 8;
 // Cells crossing a face diagonal narrower than this go row by row (narrower
 // strips compute more points exactly: 8 columns cost 30% more exact points
 // in a full build than 64).
@@ -388,11 +390,11 @@ class LatticeCoordinates {
   std::vector<int> Breaks(int lo, int hi, bool rows) const {
     std::vector<int> b = {lo, hi};
     if (!rows) {
-      // Every kCellColumns, but for a last sliver under 8 columns, which
-      // joins the cell before it (a grid of 256 pixels has 258 lattice
+      // Every kCellColumns, but for a last sliver under kSmallCell columns
+      // (it would go row by row), which joins the cell before it (a grid of 256 pixels has 258 lattice
       // columns: cells of 128 and 129, not 128 + 128 + 2 that go row by row).
       for (int k = lo + kCellColumns; k < hi; k += kCellColumns) {
-        if (hi - k >= 8) b.push_back(k);
+        if (hi - k >= kSmallCell) b.push_back(k);
       }
     }
     for (double line : {0.0, 0.5, 1.0}) {
@@ -437,7 +439,10 @@ class LatticeCoordinates {
   int Build(int c0, int c1, int r0, int r1, const Nodes* given) {
     const int index = static_cast<int>(cells_.size());
     cells_.push_back(Cell{c0, c1, r0, r1, Kind::kRows});
-    if (max_error_ <= 0 || c1 - c0 < 8 || r1 - r0 < 8 || PastFace(c0, c1, r0, r1)) return index;
+    if (max_error_ <= 0 || c1 - c0 < kSmallCell || r1 - r0 < kSmallCell ||
+        PastFace(c0, c1, r0, r1)) {
+      return index;
+    }
     const int cm = (c0 + c1) / 2, rm = (r0 + r1) / 2;
     if (CrossesDiagonal(c0, c1, r0, r1)) {
       // Split until the quarters off the diagonal are smooth; those on it

@@ -21,7 +21,8 @@
 // half alike, down to runs of 4 computed exactly (near the poles, ...).
 // Cells past a face edge (tile borders) go row by row at once; cells crossing
 // a diagonal split until under 64 columns wide and then go row by row (runs
-// on either side of the diagonal). So the exact chain runs about 25 times per 128 x 129 pixels.
+// on either side of the diagonal). So the exact chain runs about 25 times
+// per 128 x 129 pixels.
 //
 // Filtering. Where an output pixel covers less than 1.5 input pixels along
 // both of its axes, the value is the chosen point filter at the pixel centre.
