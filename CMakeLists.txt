@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(libplanet VERSION 0.1.0
+project(libplanet VERSION 0.2.0
         DESCRIPTION "Planetary-scale terrain on cube maps"
         LANGUAGES CXX)
 
@@ -59,3 +59,4 @@ endif()
 if(PLANET_BUILD_FUZZERS)
   add_subdirectory(fuzz)
 endif()
+include(cmake/PlanetPackaging.cmake)

@@ -5,14 +5,10 @@ add_executable(face_diff face_diff.cc)
 target_link_libraries(face_diff PRIVATE OpenImageIO::OpenImageIO)
 target_compile_definitions(face_diff PRIVATE FMT_EXCEPTIONS=1)
 # lat/lon -> tile against S2 (libs2-dev; S2 stays in s2_compare.cc).
-if(S2_LIBRARY AND S2_INCLUDE_DIR)
-  add_executable(tile_bench tile_bench.cc s2_compare.cc)
-  target_link_libraries(tile_bench PRIVATE planet::planet planet_warnings benchmark::benchmark)
-  target_include_directories(tile_bench PRIVATE ${S2_INCLUDE_DIR})
-  target_link_libraries(tile_bench PRIVATE ${S2_LIBRARY})
-else()
-  message(WARNING "libs2 not found (libs2-dev): tile_bench is not built")
-endif()
+add_executable(tile_bench tile_bench.cc s2_compare.cc)
+target_link_libraries(tile_bench PRIVATE planet::planet planet_warnings benchmark::benchmark)
+target_include_directories(tile_bench PRIVATE ${S2_INCLUDE_DIR})
+target_link_libraries(tile_bench PRIVATE ${S2_LIBRARY})
 
 # Two pyramids tile by tile (bench/mosaic.sh): identical tiles, largest difference, gaps.
 add_executable(pyramid_diff pyramid_diff.cc)

@@ -1,31 +1,35 @@
-# Every outside dependency is a Debian 12 package (see scripts/install-deps.sh).
+# Every outside dependency is a Debian 12 package (see scripts/install-deps.sh),
+# looked up through PlanetFind.cmake so that a missing one names its package.
 # Facts about each are in ../shared/design/dependencies.md.
-find_package(PkgConfig REQUIRED)
-find_package(Threads REQUIRED)
-pkg_check_modules(GeographicLib REQUIRED IMPORTED_TARGET geographiclib)
-include(${CMAKE_CURRENT_LIST_DIR}/PlanetImageDependencies.cmake)
+include(${CMAKE_CURRENT_LIST_DIR}/PlanetFind.cmake)
+planet_find_package(PkgConfig pkg-config)
+planet_find_package(Threads libc6-dev)
+include(${CMAKE_CURRENT_LIST_DIR}/PlanetLinkDependencies.cmake)
 include(${CMAKE_CURRENT_LIST_DIR}/PlanetOpenImageIO.cmake)
 
 # nlohmann_json: header-only, used inside the library (manifests) too.
-find_package(nlohmann_json 3 CONFIG REQUIRED)
+planet_find_package(nlohmann_json nlohmann-json3-dev 3 CONFIG)
 if(PLANET_BUILD_TOOLS OR PLANET_BUILD_TESTS)
-  find_package(CLI11 CONFIG REQUIRED)
+  planet_find_package(CLI11 libcli11-dev CONFIG)
   # Boost.Beast and Boost.Asio (header-only) for `planet-tile serve`.
-  find_package(Boost 1.74 REQUIRED)
+  planet_find_package(Boost libboost-dev 1.74)
 endif()
 if(PLANET_BUILD_TESTS)
-  find_package(GTest CONFIG REQUIRED)
+  planet_find_package(GTest libgtest-dev CONFIG)
 endif()
 if(PLANET_BUILD_BENCH)
-  find_package(benchmark CONFIG REQUIRED)
+  planet_find_package(benchmark libbenchmark-dev CONFIG)
   # S2 is a benchmark-only comparison; libs2-dev ships no CMake config.
   find_path(S2_INCLUDE_DIR s2/s2cell_id.h)
   find_library(S2_LIBRARY s2)
+  if(NOT S2_INCLUDE_DIR OR NOT S2_LIBRARY)
+    planet_dependency_missing("S2 geometry (benchmarks only; PLANET_BUILD_BENCH=OFF skips them)" libs2-dev)
+  endif()
 endif()
 if(PLANET_BUILD_VIEWER)
   # samples/planet-view: GLM, the HTTP tile client (cpp-httplib is a compiled
   # library: its .pc file's defines must be used), GLFW for the window (optional).
-  find_package(glm CONFIG REQUIRED)
-  pkg_check_modules(cpp_httplib REQUIRED IMPORTED_TARGET cpp-httplib)
+  planet_find_package(glm libglm-dev CONFIG)
+  planet_find_pkgconfig(cpp_httplib cpp-httplib libcpp-httplib-dev)
   find_package(glfw3 3.3 CONFIG QUIET)
 endif()

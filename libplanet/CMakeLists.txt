@@ -19,11 +19,31 @@ add_library(planet
   src/vertical.cc
   src/tile_cache.cc
   src/oiio_loader.cc
+  src/version.cc
 )
 add_library(planet::planet ALIAS planet)
 set_target_properties(planet PROPERTIES EXPORT_NAME planet OUTPUT_NAME planet)
+# The shared library's ABI changes with every 0.x minor release (and with
+# every major one after 1.0): its SONAME is libplanet.so.MAJOR.MINOR before
+# 1.0, libplanet.so.MAJOR after.
+if(PROJECT_VERSION_MAJOR EQUAL 0)
+  set(PLANET_SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+else()
+  set(PLANET_SOVERSION ${PROJECT_VERSION_MAJOR})
+endif()
+set(PLANET_SOVERSION ${PLANET_SOVERSION} PARENT_SCOPE)
+set_target_properties(planet PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PLANET_SOVERSION})
+get_target_property(planet_type planet TYPE)
+if(planet_type STREQUAL "SHARED_LIBRARY")
+  # Calls inside the library stay direct (no PLT for its own functions).
+  target_compile_options(planet PRIVATE -fno-semantic-interposition)
+endif()
+# planet/version.h: the version from project() above, the single source.
+configure_file(${PROJECT_SOURCE_DIR}/cmake/version.h.in
+  ${CMAKE_CURRENT_BINARY_DIR}/include/planet/version.h @ONLY)
 target_include_directories(planet PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(planet PUBLIC cxx_std_20)
 target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>
@@ -55,21 +75,51 @@ target_compile_definitions(planet PRIVATE
   "PLANET_OIIO_INSTALL_PATH=\"${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_oiio.so\""
   "PLANET_OIIO_FROM_BINDIR=\"${planet_oiio_from_bindir}\"")
 add_dependencies(planet planet_oiio)
-install(TARGETS planet_oiio LIBRARY DESTINATION ${planet_oiio_module_dir})
+install(TARGETS planet_oiio LIBRARY DESTINATION ${planet_oiio_module_dir} COMPONENT runtime)
 
+# Install components, one Debian package each (docs/packaging.md): runtime
+# (the shared library and the module), dev (headers, the static library or
+# the .so link, CMake and pkg-config files), tools (planet-tile), viewer.
 install(TARGETS planet EXPORT libplanetTargets
-  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
-install(DIRECTORY include/planet DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT dev
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT dev)
+install(DIRECTORY include/planet ${CMAKE_CURRENT_BINARY_DIR}/include/planet
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)
 
-# find_package(libplanet) support.
+# find_package(libplanet) support. A static libplanet needs its private
+# libraries to link (PlanetLinkDependencies.cmake); a shared one does not.
 include(CMakePackageConfigHelpers)
 set(PLANET_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/libplanet)
-install(EXPORT libplanetTargets NAMESPACE planet:: DESTINATION ${PLANET_CMAKE_DIR})
+install(EXPORT libplanetTargets NAMESPACE planet:: DESTINATION ${PLANET_CMAKE_DIR} COMPONENT dev)
+if(planet_type STREQUAL "STATIC_LIBRARY")
+  set(PLANET_STATIC_LIBRARY ON)
+else()
+  set(PLANET_STATIC_LIBRARY OFF)
+endif()
 configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/libplanetConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfig.cmake INSTALL_DESTINATION ${PLANET_CMAKE_DIR})
+# 0.x: a minor release may break the API, so only the same major.minor is
+# compatible (find_package(libplanet 0.2) refuses 0.1 and 0.3).
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/libplanetConfigVersion.cmake
   COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfigVersion.cmake
-  ${PROJECT_SOURCE_DIR}/cmake/PlanetImageDependencies.cmake DESTINATION ${PLANET_CMAKE_DIR})
+  ${PROJECT_SOURCE_DIR}/cmake/PlanetFind.cmake
+  ${PROJECT_SOURCE_DIR}/cmake/PlanetLinkDependencies.cmake
+  DESTINATION ${PLANET_CMAKE_DIR} COMPONENT dev)
+
+# pkg-config: libplanet.pc beside the CMake package. A static libplanet adds
+# its private libraries (Requires.private, Libs.private: what a link needs);
+# a shared one names none, so its consumers need none of their -dev packages.
+if(PLANET_STATIC_LIBRARY)
+  set(PLANET_PC_PRIVATE "Requires.private: geographiclib libtiff-4 libpng zlib libzstd libdeflate sqlite3\nLibs.private: -lgeotiff -ldl -lpthread")
+else()
+  set(PLANET_PC_PRIVATE "")
+endif()
+# The prefix is relative to the file's own place, so an installed tree can
+# be moved (or installed with --prefix) and still be found.
+file(RELATIVE_PATH PLANET_PC_TO_PREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
+configure_file(${PROJECT_SOURCE_DIR}/cmake/libplanet.pc.in
+  ${CMAKE_CURRENT_BINARY_DIR}/libplanet.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/libplanet.pc
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig COMPONENT dev)

@@ -4,8 +4,9 @@
 set -euo pipefail
 packages=(
   cmake g++ make pkg-config git
+  dpkg-dev file               # Debian packages: cpack -G DEB, dpkg-shlibdeps (docs/packaging.md)
   libgeographiclib-dev        # geodesy
-  libopenimageio-dev          # pixels in and out
+  libopenimageio-dev          # pixels in and out (found by pkg-config: not openimageio-tools, see cmake/PlanetOpenImageIO.cmake)
   libgeotiff-dev libtiff-dev  # GeoTIFF georeferencing
   libpng-dev zlib1g-dev libdeflate-dev libzstd-dev libsqlite3-dev  # pyramid tiles and archives
   libcli11-dev nlohmann-json3-dev   # planet-tile CLI and JSON output

@@ -38,29 +38,9 @@ planet_cli_test(cli_faces_test cli_faces_test.cc)
 target_link_libraries(cli_faces_test PRIVATE OpenImageIO::OpenImageIO)
 target_compile_definitions(cli_faces_test PRIVATE FMT_EXCEPTIONS=1)
 
-# find_package(libplanet) from an installed copy, as an engine would use it.
-set(PLANET_CONSUMER_DIR ${CMAKE_CURRENT_BINARY_DIR}/consumer)
-add_test(NAME package.install
-  COMMAND ${CMAKE_COMMAND} --install ${PROJECT_BINARY_DIR} --prefix ${PLANET_CONSUMER_DIR}/prefix)
-add_test(NAME package.find_package
-  COMMAND ${CMAKE_COMMAND} -S ${CMAKE_CURRENT_SOURCE_DIR}/consumer -B ${PLANET_CONSUMER_DIR}/build
-          -DCMAKE_PREFIX_PATH=${PLANET_CONSUMER_DIR}/prefix -DCMAKE_BUILD_TYPE=Release
-          # An instrumented (sanitizer) libplanet links only into code built alike.
-          -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER}
-          "-DCMAKE_CXX_FLAGS=${PLANET_SANITIZER_FLAGS_STRING}"
-          "-DCMAKE_EXE_LINKER_FLAGS=${PLANET_SANITIZER_FLAGS_STRING}")
-add_test(NAME package.build
-  COMMAND ${CMAKE_COMMAND} --build ${PLANET_CONSUMER_DIR}/build)
-add_test(NAME package.run COMMAND ${PLANET_CONSUMER_DIR}/build/consumer ${PROJECT_SOURCE_DIR}/data/etopo5.tif)
-set_tests_properties(package.install PROPERTIES FIXTURES_SETUP planet_installed)
-set_tests_properties(package.find_package PROPERTIES FIXTURES_REQUIRED planet_installed
-  FIXTURES_SETUP planet_consumer_configured)
-set_tests_properties(package.build PROPERTIES FIXTURES_REQUIRED planet_consumer_configured
-  FIXTURES_SETUP planet_consumer_built)
-# The installed OpenImageIO module, not the build tree's, reads the raster.
-set_tests_properties(package.run PROPERTIES FIXTURES_REQUIRED planet_consumer_built
-  PASS_REGULAR_EXPRESSION "^algebraic\\(0.87\\) .*\nraster 4320 x 2161\n$"
-  ENVIRONMENT "PLANET_OIIO_MODULE=${PLANET_CONSUMER_DIR}/prefix/${CMAKE_INSTALL_LIBDIR}/libplanet/planet_oiio.so")
+# The installed library as an engine uses it, static and shared, through
+# CMake and pkg-config, and the Debian packages (tests/package/).
+include(package/PackageTests.cmake)
 planet_test(body_test body_test.cc)
 target_link_libraries(body_test PRIVATE PkgConfig::GeographicLib)
 planet_test(tile_test tile_test.cc)

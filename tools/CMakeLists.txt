@@ -28,4 +28,4 @@ add_executable(planet-tile
 )
 target_link_libraries(planet-tile PRIVATE planet::planet planet_server planet_warnings
   CLI11::CLI11 nlohmann_json::nlohmann_json)
-install(TARGETS planet-tile RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(TARGETS planet-tile RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT tools)

@@ -20,10 +20,22 @@ constexpr const char* kBuildPath = PLANET_OIIO_BUILD_PATH;
 constexpr const char* kInstallPath = PLANET_OIIO_INSTALL_PATH;
 constexpr const char* kFromBinDir = PLANET_OIIO_FROM_BINDIR;
 
-// The places to try, in order.
+// The places to try, in order: $PLANET_OIIO_MODULE alone when set; else the
+// module installed beside the shared libplanet that holds this code
+// (<libdir>/libplanet/, wherever the package was installed), the build
+// tree's, the one relative to the executable, and the configured install
+// path.
 std::vector<std::string> Candidates() {
   if (const char* env = std::getenv("PLANET_OIIO_MODULE"); env && *env) return {env};
-  std::vector<std::string> places{kBuildPath};
+  std::vector<std::string> places;
+  Dl_info self{};
+  if (dladdr(reinterpret_cast<const void*>(&Candidates), &self) != 0 && self.dli_fname) {
+    const std::filesystem::path object(self.dli_fname);
+    if (object.filename().string().find(".so") != std::string::npos) {
+      places.push_back((object.parent_path() / "libplanet" / "planet_oiio.so").string());
+    }
+  }
+  places.emplace_back(kBuildPath);
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (!ec) places.push_back((exe.parent_path() / kFromBinDir).lexically_normal().string());

@@ -5,11 +5,12 @@
 #include <string>
 
 #include "cli_util.h"
+#include "planet/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"planet-tile: planetary terrain on cube maps (libplanet)", "planet-tile"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "planet-tile 0.1.0");
+  app.set_version_flag("--version", std::string("planet-tile ") + planet::LibraryVersion());
   planet::cli::Runner run;
   planet::cli::AddAnalyzeCommand(app, run);
   planet::cli::AddMapCommand(app, run);

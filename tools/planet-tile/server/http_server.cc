@@ -17,6 +17,8 @@
 #include <thread>
 #include <vector>
 
+#include "planet/version.h"
+
 namespace planet::server {
 
 namespace net = boost::asio;
@@ -28,6 +30,8 @@ namespace {
 
 constexpr std::uint32_t kHeaderLimit = 8192;  // bytes of request line + header fields
 constexpr std::uint64_t kBodyLimit = 64 * 1024;
+// The Server header: the software and its version (planet/version.h).
+constexpr const char kServerName[] = "planet-tile/" PLANET_VERSION_STRING;
 
 std::string_view Sv(beast::string_view s) { return {s.data(), s.size()}; }
 beast::string_view Bsv(std::string_view s) { return {s.data(), s.size()}; }
@@ -162,7 +166,7 @@ class Session : public std::enable_shared_from_this<Session> {
     auto& res = *res_;
     res.version(version);
     res.result(static_cast<unsigned>(response_.status));
-    res.set(http::field::server, "planet-tile/0.1.0");
+    res.set(http::field::server, kServerName);
     res.set(http::field::date, Bsv(CurrentHttpDate()));
     res.set(http::field::access_control_allow_origin, "*");
     res.set(http::field::access_control_expose_headers,

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "planet/raster.h"
+#include "planet/version.h"
 
 namespace planet::server {
 
@@ -272,6 +273,7 @@ Response TileService::Health() const {
   const ServiceStats s = stats();
   json j;
   j["status"] = "ok";
+  j["version"] = LibraryVersion();
   j["pyramid"] = name_;
   j["uptime_s"] = NowSeconds() - started_;
   j["requests"] = s.requests;
