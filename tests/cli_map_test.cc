@@ -7,6 +7,7 @@
 
 #include "cli_test_util.h"
 #include "planet/mapping.h"
+#include "planet/version.h"
 
 namespace planet {
 namespace {
@@ -17,6 +18,16 @@ std::string Format17(double a, double b) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.17g %.17g\n", a, b);
   return buf;
+}
+
+TEST(CliVersion, PrintsTheProjectVersion) {
+  const auto r = RunPlanetTile({"--version"});
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.out, std::string("planet-tile ") + PLANET_VERSION_STRING + "\n");
+  EXPECT_STREQ(LibraryVersion(), kVersion);
+  EXPECT_EQ(std::to_string(kVersionMajor) + "." + std::to_string(kVersionMinor) + "." +
+                std::to_string(kVersionPatch),
+            kVersion);
 }
 
 TEST(CliMap, ForwardAndInverseMatchTheLibrary) {

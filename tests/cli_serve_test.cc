@@ -20,6 +20,7 @@
 #include <thread>
 
 #include "cli_test_util.h"
+#include "planet/version.h"
 #include "http_test_client.h"
 
 namespace planet {
@@ -69,6 +70,8 @@ TEST_F(ServeTest, ServesEveryEndpointAndStopsCleanlyOnSigterm) {
   Client::Reply r = Fetch(port, "/health");
   EXPECT_EQ(r.status, 200);
   EXPECT_EQ(json::parse(r.body)["status"], "ok");
+  EXPECT_EQ(json::parse(r.body)["version"], kVersion);
+  EXPECT_EQ(r.headers["server"], std::string("planet-tile/") + kVersion);
   EXPECT_EQ(r.headers["access-control-allow-origin"], "*");
   EXPECT_FALSE(r.headers["date"].empty());
 
