@@ -104,11 +104,16 @@ TEST_F(CliBadInput, EmptyFile) { ExpectRefused("empty.tif", ": empty file, not a
 TEST_F(CliBadInput, UnreadableFile) {
   // Git keeps no mode 000: the test makes good.tif's copy unreadable. Root
   // reads any file, so as root planet-tile runs as nobody (and the test's
-  // directory is opened to it).
+  // directory is opened to it). A checkout under /root (mode 700, as on a
+  // fresh machine) is out of nobody's reach: it runs a copy of planet-tile
+  // in the test's directory.
   const std::string input = Path("unreadable.tif");
   fs::copy_file(kBad + "/good.tif", input);
   ASSERT_EQ(chmod(input.c_str(), 0), 0);
   ASSERT_EQ(chmod(dir_.c_str(), 0777), 0);
+  const std::string tool = Path("planet-tile");
+  fs::copy_file(PLANET_TILE_PATH, tool);
+  ASSERT_EQ(chmod(tool.c_str(), 0755), 0);
   const bool root = geteuid() == 0;
   const pid_t pid = fork();
   if (pid == 0) {
@@ -119,7 +124,7 @@ TEST_F(CliBadInput, UnreadableFile) {
     const int fd = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
     dup2(fd, 2);
     const std::string out = Path("p");
-    execl(PLANET_TILE_PATH, PLANET_TILE_PATH, "build", input.c_str(), "-o", out.c_str(),
+    execl(tool.c_str(), tool.c_str(), "build", input.c_str(), "-o", out.c_str(),
           static_cast<char*>(nullptr));
     _exit(127);
   }
