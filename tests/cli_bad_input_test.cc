@@ -135,7 +135,7 @@ TEST_F(CliBadInput, UnreadableFile) {
   std::ifstream in(Path("stderr.txt"));
   const std::string err((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_EQ(err, "planet-tile: error: cannot open '" + input + "': Permission denied\n");
-  EXPECT_EQ(Left(), (std::set<std::string>{"stderr.txt", "unreadable.tif"}));
+  EXPECT_EQ(Left(), (std::set<std::string>{"planet-tile", "stderr.txt", "unreadable.tif"}));
 }
 
 // NaN and +-Inf pixels are no data: the pyramid holds finite values only
