@@ -42,7 +42,7 @@ planet_fuzzer(fuzz_tile_decode)
 planet_fuzzer(fuzz_archive)
 if(PLANET_BUILD_TOOLS)
   planet_fuzzer(fuzz_http LIBS planet_server)
-  planet_fuzzer(fuzz_tile_service LIBS planet_server nlohmann_json::nlohmann_json)
+  planet_fuzzer(fuzz_tile_service LIBS planet_server nlohmann_json::nlohmann_json PkgConfig::libdeflate)
 endif()
 
 # Writes the seed corpus (corpus/) from scratch: fuzz_make_seeds DIR.

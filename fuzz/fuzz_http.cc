@@ -77,6 +77,41 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   } catch (const HttpError& e) {
     if (e.status != 400) Fail("ParseLatLon: status " + std::to_string(e.status));
   }
+  try {
+    const std::int64_t v = ParseCanonicalIndex(text, "x");
+    if (v < 0 || std::to_string(v) != text) Fail("ParseCanonicalIndex accepted another spelling");
+  } catch (const HttpError& e) {
+    if (e.status != 400) Fail("ParseCanonicalIndex: status " + std::to_string(e.status));
+  }
+  (void)AcceptsGzip(text);
+  {
+    // Framing: lines "t..." (Transfer-Encoding), "c..." (Content-Length),
+    // "h..." (Host); the first byte's low bit picks HTTP/1.0 or 1.1.
+    RequestFraming f;
+    f.version = (data[0] & 1) ? 10 : 11;
+    std::string_view rest = text;
+    while (!rest.empty()) {
+      const std::size_t nl = rest.find('\n');
+      const std::string_view line = rest.substr(0, nl);
+      if (!line.empty()) {
+        const std::string_view value = line.substr(1);
+        if (line[0] == 't') f.transfer_encoding.push_back(value);
+        if (line[0] == 'c') f.content_length.push_back(value);
+        if (line[0] == 'h') f.host.push_back(value);
+      }
+      if (nl == std::string_view::npos) break;
+      rest.remove_prefix(nl + 1);
+    }
+    try {
+      CheckFraming(f);
+      if (!f.transfer_encoding.empty() && !f.content_length.empty()) {
+        Fail("CheckFraming accepted Transfer-Encoding with Content-Length");
+      }
+      if (f.version == 11 && f.host.size() != 1) Fail("CheckFraming accepted HTTP/1.1 without one Host");
+    } catch (const HttpError& e) {
+      if (e.status != 400 && e.status != 501) Fail("CheckFraming: status " + std::to_string(e.status));
+    }
+  }
   if (size >= 10) {
     std::int64_t seconds = 0;
     std::memcpy(&seconds, data + 2, 8);

@@ -4,6 +4,8 @@
 // carry a status of docs/server.md's table (500 only for an unreadable store,
 // which this one never is), a JSON body for text, a tile slice inside the
 // tile, and a Content-Range that agrees with the slice.
+#include <libdeflate.h>
+
 #include <cmath>
 #include <cstdint>
 #include <nlohmann/json.hpp>
@@ -54,10 +56,10 @@ class MemoryStore final : public planet::TileStore {
     }
   }
   planet::StoreFormat format() const override { return planet::StoreFormat::kDirectory; }
-  std::optional<std::vector<std::uint8_t>> ReadBytes(const planet::TileKey& t) const override {
+  std::optional<planet::StoredBytes> Read(const planet::TileKey& t) const override {
     const auto it = tiles_.find(t.id());
     if (it == tiles_.end()) return std::nullopt;
-    return it->second.bytes;
+    return planet::StoredBytes{it->second.bytes, 0};
   }
   std::vector<std::uint64_t> TileIds(int level) const override {
     std::vector<std::uint64_t> ids;
@@ -78,9 +80,9 @@ class MemoryStore final : public planet::TileStore {
 
 const planet::server::TileService& Service() {
   static const auto* service = [] {
-    auto cache = std::make_shared<const planet::TileCache>(std::make_shared<const MemoryStore>(),
-                                                           std::size_t(8) << 20);
-    return new planet::server::TileService(cache, "memory");
+    planet::server::ServiceOptions o;
+    o.cache_bytes = std::size_t(8) << 20;
+    return new planet::server::TileService(std::make_shared<const MemoryStore>(), "memory", o);
   }();
   return *service;
 }
@@ -98,12 +100,12 @@ const std::set<int> kStatuses = {200, 204, 206, 304, 400, 404, 405, 414, 416};
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  // Lines: method, target, Host, If-None-Match, Range, If-Range.
+  // Lines: method, target, Accept-Encoding, If-None-Match, Range, If-Range.
   std::string_view text = planet::fuzz::AsText(data, size);
   planet::server::Request request;
   request.method = NextLine(text);
   request.target = NextLine(text);
-  request.host = NextLine(text);
+  request.accept_encoding = NextLine(text);
   request.if_none_match = NextLine(text);
   request.range = NextLine(text);
   request.if_range = NextLine(text);
@@ -124,7 +126,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       if (value != want) Fail("Content-Range " + value + ", slice says " + want);
     }
   } else if (!r.text.empty()) {
-    if (!nlohmann::json::accept(r.text)) Fail("a text body that is not JSON: " + r.text);
+    std::string text = r.text;
+    for (const auto& [name, value] : r.headers) {
+      if (name != "Content-Encoding") continue;
+      if (value != "gzip") Fail("Content-Encoding " + value);
+      std::vector<char> out(std::size_t(64) << 20);
+      std::size_t n = 0;
+      libdeflate_decompressor* d = libdeflate_alloc_decompressor();
+      const auto rc = libdeflate_gzip_decompress(d, r.text.data(), r.text.size(), out.data(),
+                                                 out.size(), &n);
+      libdeflate_free_decompressor(d);
+      if (rc != LIBDEFLATE_SUCCESS) Fail("a gzip body that does not decompress");
+      text.assign(out.data(), n);
+    }
+    if (!nlohmann::json::accept(text)) Fail("a text body that is not JSON: " + text);
   }
   for (const auto& [name, value] : r.headers) {
     if (value.find_first_of("\r\n") != std::string::npos) Fail("header " + name + " holds CR/LF");

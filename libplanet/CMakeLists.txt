@@ -11,6 +11,12 @@ add_library(planet
   src/image_io.cc
   src/tile_codec.cc
   src/store.cc
+  src/store_directory.cc
+  src/store_archive.cc
+  src/manifest.cc
+  src/tile_index.cc
+  src/beneath.cc
+  src/publish.cc
   src/pyramid.cc
   src/pyramid_partition.cc
   src/pyramid_sample.cc

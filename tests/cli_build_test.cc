@@ -1,6 +1,7 @@
 // planet-tile build, info, verify, sample and query --pyramid, run as a user
 // would: real data in (ETOPO5, Blue Marble), small pyramids out.
 #include <gtest/gtest.h>
+#include <zlib.h>
 #include <sched.h>
 #include <signal.h>
 #include <sys/mount.h>
@@ -77,7 +78,7 @@ TEST_F(CliBuild, BuildsAPyramidThatVerifiesAndDescribesItself) {
   EXPECT_NE(info.out.find("total     126 tiles"), std::string::npos) << info.out;
   EXPECT_NE(info.out.find("etopo5.tif"), std::string::npos);
   const auto j = nlohmann::json::parse(RunPlanetTile({"info", Path("p"), "--json"}).out);
-  EXPECT_EQ(j["format_version"], 2);
+  EXPECT_EQ(j["format_version"], 3);
   EXPECT_EQ(j["mapping"]["method"], "qsc");
   EXPECT_EQ(j["levels"][2]["tiles"], 96);
   EXPECT_EQ(j["data_type"], "float32");
@@ -333,8 +334,12 @@ TEST_F(CliBuild, FullDiskStopsTheBuildCleanlyAndResumeFinishesIt) {
     GTEST_SKIP() << "no mount namespace of its own (" << std::strerror(errno)
                  << "): needs CAP_SYS_ADMIN";
   }
-  // Keep the mounts out of the parent namespace.
-  ASSERT_EQ(mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr), 0) << std::strerror(errno);
+  // Keep the mounts out of the parent namespace. In a chroot "/" is no
+  // mount point (EINVAL), and a mount could leak into the host's namespace.
+  if (mount(nullptr, "/", nullptr, MS_REC | MS_PRIVATE, nullptr) != 0) {
+    ASSERT_EQ(errno, EINVAL) << std::strerror(errno);
+    GTEST_SKIP() << "cannot make the mounts private: / is not a mount point (a chroot)";
+  }
   const fs::path disk = dir_ / "disk";
   fs::create_directories(disk);
   if (mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=256k") != 0) {
@@ -444,6 +449,30 @@ TEST_F(CliBuild, VerifyFindsMissingCorruptAndSeamBrokenTiles) {
     const float v = 12345.5f;
     f.write(reinterpret_cast<const char*>(&v), 4);
   }
+  // Its bytes no longer match the index's CRC-32: corrupt, said once.
+  r = RunPlanetTile({"verify", Path("p")});
+  EXPECT_EQ(r.status, 1);
+  const std::string corrupt = "fault: tile 0/2/1/1 of '" + Path("p") + "' is corrupt: 17424 bytes";
+  EXPECT_NE(r.out.find(corrupt), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("does not decode"), std::string::npos) << r.out;
+  // The same bytes with an index that agrees (a writer's bug, not damage):
+  // the seam no longer matches.
+  {
+    std::ifstream in(tile, std::ios::binary);
+    const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto crc = crc32(0, reinterpret_cast<const Bytef*>(bytes.data()),
+                           static_cast<uInt>(bytes.size()));
+    std::ifstream idx(Path("p/tile_index.tsv"));
+    std::string text, line;
+    char hex[16];
+    std::snprintf(hex, sizeof hex, "%08lx", static_cast<unsigned long>(crc));
+    while (std::getline(idx, line)) {
+      if (line.rfind("0/2/1/1\t", 0) == 0) line.replace(line.find('\t', 8) + 1, 8, hex);
+      text += line + "\n";
+    }
+    idx.close();
+    std::ofstream(Path("p/tile_index.tsv")) << text;
+  }
   r = RunPlanetTile({"verify", Path("p")});
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.out.find("tile 0/2/1/1: border pixel (5, 0) differs from 0/2/1/0"),
@@ -454,10 +483,12 @@ TEST_F(CliBuild, VerifyFindsMissingCorruptAndSeamBrokenTiles) {
   fs::remove(Path("p/tiles/3/2/0/0.f32"));
   r = RunPlanetTile({"verify", Path("p")});
   EXPECT_EQ(r.status, 1);
-  EXPECT_NE(r.out.find("level 2: 95 tiles stored, the manifest says 96"), std::string::npos)
+  EXPECT_NE(r.out.find(corrupt.substr(0, corrupt.size() - 11) + "100 bytes"), std::string::npos)
       << r.out;
-  EXPECT_NE(r.out.find("tile 0/2/1/1"), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("tile 3/2/0/0 is missing"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("tile 3/2/0/0 of pyramid '" + Path("p") + "' is in its index but its file '" +
+                       Path("p/tiles/3/2/0/0.f32") + "' is missing"),
+            std::string::npos)
+      << r.out;
 }
 
 TEST_F(CliBuild, SampleIsContinuousAcrossTileAndFaceEdges) {

@@ -80,7 +80,7 @@ TEST_F(ServeTest, ServesEveryEndpointAndStopsCleanlyOnSigterm) {
   const json meta = json::parse(r.body);
   EXPECT_EQ(meta["manifest"], json::parse(ReadFile(fs::path(pyramid_) / "manifest.json")));
   const std::string tmpl = meta["tiles"][0];
-  EXPECT_EQ(tmpl.rfind("http://127.0.0.1/tiles/{face}/{level}/{x}/{y}.f32s?v=", 0), 0u) << tmpl;
+  EXPECT_EQ(tmpl.rfind("/tiles/{face}/{level}/{x}/{y}.f32s?v=", 0), 0u) << tmpl;
 
   // A tile: the file's bytes; again with its ETag: 304; a range: 206.
   const std::string file = ReadFile(fs::path(pyramid_) / "tiles/4/2/1/3.f32s");
@@ -114,7 +114,8 @@ TEST_F(ServeTest, ServesEveryEndpointAndStopsCleanlyOnSigterm) {
 
   // Every error is JSON with its status.
   const std::pair<std::string, int> errors[] = {
-      {"/tiles/0/0/0/zz", 400}, {"/tiles/0/9/0/0", 404}, {"/tiles/7/0/0/0", 404},
+      {"/tiles/0/0/0/zz.f32s", 400}, {"/tiles/0/9/0/0.f32s", 404}, {"/tiles/7/0/0/0.f32s", 404},
+      {"/tiles/0/0/0/0", 400}, {"/tiles/0/0/0/-0.f32s", 400}, {"/tiles/0/0/00/0.f32s", 400},
       {"/sample?lat=x&lon=0", 400}, {"/nowhere", 404},
   };
   for (const auto& [target, status] : errors) {
@@ -124,7 +125,7 @@ TEST_F(ServeTest, ServesEveryEndpointAndStopsCleanlyOnSigterm) {
   }
   {
     Client c(port);
-    c.Send("DELETE /tiles/0/0/0/0 HTTP/1.1\r\nHost: x\r\n\r\n");
+    c.Send("DELETE /tiles/0/0/0/0.f32s HTTP/1.1\r\nHost: x\r\n\r\n");
     r = c.ReadReply();
     EXPECT_EQ(r.status, 405);
     EXPECT_EQ(r.headers["allow"], "GET, HEAD, OPTIONS");
@@ -169,7 +170,7 @@ TEST_F(ServeTest, KeepAlivePipeliningAndConcurrentClients) {
   {
     // Three requests in one write, answered in order on one connection.
     Client c(server.port());
-    c.Send(Get("/tiles/0/0/0/0") + Get("/health") + Get("/tiles/0/1/1/1"));
+    c.Send(Get("/tiles/0/0/0/0.f32s") + Get("/health") + Get("/tiles/0/1/1/1.f32s"));
     EXPECT_EQ(c.ReadReply().body, ReadFile(fs::path(pyramid_) / "tiles/0/0/0/0.f32s"));
     EXPECT_EQ(c.ReadReply().status, 200);
     EXPECT_EQ(c.ReadReply().body, ReadFile(fs::path(pyramid_) / "tiles/0/1/1/1.f32s"));
@@ -181,7 +182,7 @@ TEST_F(ServeTest, KeepAlivePipeliningAndConcurrentClients) {
       for (int x = 0; x < 4; ++x) {
         const std::string key = std::to_string(f) + "/2/" + std::to_string(x) + "/" +
                                 std::to_string(y);
-        targets.push_back("/tiles/" + key);
+        targets.push_back("/tiles/" + key + ".f32s");
         files.push_back(ReadFile(fs::path(pyramid_) / ("tiles/" + key + ".f32s")));
       }
     }
@@ -254,14 +255,18 @@ TEST_F(ServeTest, ServesArchivesLikeDirectories) {
   ServerProcess archive_server({archive, "--port", "0"});
   ASSERT_GT(archive_server.port(), 0) << archive_server.output();
   EXPECT_NE(archive_server.output().find("(archive elevation"), std::string::npos);
-  for (const char* target : {"/tiles/0/0/0/0", "/tiles/5/2/3/1.f32s", "/sample?lat=10&lon=20"}) {
+  for (const char* target : {"/tiles/0/0/0/0.f32s", "/tiles/5/2/3/1.f32s", "/sample?lat=10&lon=20"}) {
     Client::Reply a = Fetch(archive_server.port(), target);
     Client::Reply d = Fetch(dir_server.port(), target);
     EXPECT_EQ(a.status, 200) << target;
     EXPECT_EQ(a.body, d.body) << target;
-    EXPECT_EQ(a.headers["etag"], d.headers["etag"]) << target;
+    // Equal bytes: the tags differ only in the generation they name.
+    if (a.headers.count("etag")) {
+      EXPECT_EQ(a.headers["etag"].substr(10), d.headers["etag"].substr(10)) << target;
+      EXPECT_EQ(a.headers["etag"].substr(1, 8), a.headers["x-pyramid-generation"]) << target;
+    }
   }
-  EXPECT_EQ(Fetch(archive_server.port(), "/tiles/0/3/0/0").status, 404);
+  EXPECT_EQ(Fetch(archive_server.port(), "/tiles/0/3/0/0.f32s").status, 404);
 }
 
 TEST_F(ServeTest, SeveralProcessesShareOnePortWithReusePort) {
@@ -272,7 +277,7 @@ TEST_F(ServeTest, SeveralProcessesShareOnePortWithReusePort) {
   ASSERT_EQ(second.port(), first.port()) << second.output();
   // The kernel spreads connections over both; each answers the same bytes.
   for (int k = 0; k < 40; ++k) {
-    const Client::Reply r = Fetch(first.port(), "/tiles/1/1/0/1");
+    const Client::Reply r = Fetch(first.port(), "/tiles/1/1/0/1.f32s");
     ASSERT_EQ(r.status, 200);
     EXPECT_EQ(r.body, ReadFile(fs::path(pyramid_) / "tiles/1/1/0/1.f32s"));
   }

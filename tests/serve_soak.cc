@@ -86,23 +86,23 @@ std::vector<Probe> Probes(const std::string& etag) {
   };
   // Valid.
   add("tile", Get("/tiles/0/2/1/3.f32s"), 200);
-  add("tile level 0", Get("/tiles/5/0/0/0"), 200);
+  add("tile level 0", Get("/tiles/5/0/0/0.f32s"), 200);
   add("tile 304", Get("/tiles/4/1/1/0.f32s", "If-None-Match: " + etag + "\r\n"), 304);
   add("tile range", Get("/tiles/4/1/1/0.f32s", "Range: bytes=10-99\r\n"), 206);
-  add("tile head", "HEAD /tiles/2/2/3/0 HTTP/1.1\r\nHost: x\r\n\r\n", 200, false, true);
-  add("options", "OPTIONS /tiles/0/0/0/0 HTTP/1.1\r\nHost: x\r\n\r\n", 204);
+  add("tile head", "HEAD /tiles/2/2/3/0.f32s HTTP/1.1\r\nHost: x\r\n\r\n", 200, false, true);
+  add("options", "OPTIONS /tiles/0/0/0/0.f32s HTTP/1.1\r\nHost: x\r\n\r\n", 204);
   add("sample", Get("/sample?lat=27.988&lon=86.925"), 200);
   add("sample points", Get("/sample?points=0,0;10,20;-89.5,359;45,-170&level=1"), 200);
   add("profile", Get("/profile?from=0,-30&to=10,30&n=200"), 200);
   add("metadata", Get("/metadata"), 200);
   add("health", Get("/health"), 200);
   // Invalid: answered on the same connection.
-  add("range past the end", Get("/tiles/0/0/0/0", "Range: bytes=99999999-\r\n"), 416);
-  add("bad face", Get("/tiles/9/0/0/0"), 404);
-  add("level the pyramid lacks", Get("/tiles/0/7/0/0"), 404);
-  add("x outside the level", Get("/tiles/0/1/2/0"), 404);
+  add("range past the end", Get("/tiles/0/0/0/0.f32s", "Range: bytes=99999999-\r\n"), 416);
+  add("bad face", Get("/tiles/9/0/0/0.f32s"), 404);
+  add("level the pyramid lacks", Get("/tiles/0/7/0/0.f32s"), 404);
+  add("x outside the level", Get("/tiles/0/1/2/0.f32s"), 404);
   add("wrong extension", Get("/tiles/0/0/0/0.png"), 404);
-  add("not a number", Get("/tiles/0/a/0/0"), 400);
+  add("not a number", Get("/tiles/0/a/0/0.f32s"), 400);
   add("latitude 91", Get("/sample?lat=91&lon=0"), 400);
   add("infinite number", Get("/sample?lat=1e999&lon=0"), 400);
   add("parameter twice", Get("/sample?lat=1&lat=2&lon=0"), 400);
@@ -113,7 +113,7 @@ std::vector<Probe> Probes(const std::string& etag) {
   add("17+ parameters", Get(many), 400);
   add("unknown endpoint", Get("/admin"), 404);
   add("not UTF-8", Get("/%ff%fe"), 404);
-  add("method", "DELETE /tiles/0/0/0/0 HTTP/1.1\r\nHost: x\r\n\r\n", 405);
+  add("method", "DELETE /tiles/0/0/0/0.f32s HTTP/1.1\r\nHost: x\r\n\r\n", 405);
   // Malicious: traversal, smuggling, oversized and garbage requests.
   add("traversal", Get("/tiles/../manifest.json"), 400);
   add("encoded traversal", Get("/%2e%2e/%2e%2e/etc/passwd"), 400);
@@ -129,7 +129,17 @@ std::vector<Probe> Probes(const std::string& etag) {
   add("two content lengths",
       "POST /health HTTP/1.1\r\nHost: x\r\nContent-Length: 1\r\nContent-Length: 2\r\n\r\n", 400,
       true);
-  add("half a request, then close", "GET /tiles/0/0/0/0 HTTP/1.1\r\nHost:", 0, true);
+  // Framing (RFC 9112): answered, then closed.
+  add("final coding not chunked",
+      "POST /health HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: chunked, identity\r\n\r\n"
+      "GET /metadata HTTP/1.1\r\nHost: x\r\n\r\n", 400, true);
+  add("unsupported coding",
+      "POST /health HTTP/1.1\r\nHost: x\r\nTransfer-Encoding: gzip, chunked\r\n\r\n", 501, true);
+  add("TE on HTTP/1.0", "POST /health HTTP/1.0\r\nTransfer-Encoding: chunked\r\n\r\n0\r\n\r\n", 400,
+      true);
+  add("no Host", "GET /health HTTP/1.1\r\n\r\n", 400, true);
+  add("two Hosts", "GET /health HTTP/1.1\r\nHost: a\r\nHost: b\r\n\r\n", 400, true);
+  add("half a request, then close", "GET /tiles/0/0/0/0.f32s HTTP/1.1\r\nHost:", 0, true);
   return p;
 }
 

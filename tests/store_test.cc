@@ -220,15 +220,17 @@ TEST(Manifest, JsonRoundTripsAndRejectsOtherVersions) {
   EXPECT_EQ(r.GetMapping().ToString(), "tangent(0.8)");
   EXPECT_EQ(r.GetBody(), Body::Moon());
   EXPECT_EQ(r.total_tiles(), 3u);
-  // Version 1 (the same but for RGB imagery tiles) is read, and written
-  // back as version 2; version 3 is refused.
-  std::string v1 = json;
-  v1.replace(v1.find("\"format_version\": 2"), 19, "\"format_version\": 1");
-  EXPECT_EQ(PyramidManifest::FromJson(v1, "m").format_version, 1);
-  EXPECT_EQ(PyramidManifest::FromJson(v1, "m").ToJson(), json);
-  std::string v3 = json;
-  v3.replace(v3.find("\"format_version\": 2"), 19, "\"format_version\": 3");
-  EXPECT_EQ(ManifestError(v3), "m: format version 3 is not supported (this library reads versions 1 to 2)");
+  // Versions 1 and 2 (the same but for RGB imagery tiles and checksums)
+  // are read, and written back as version 3; version 4 is refused.
+  for (const char* old : {"\"format_version\": 1", "\"format_version\": 2"}) {
+    std::string v = json;
+    v.replace(v.find("\"format_version\": 3"), 19, old);
+    EXPECT_EQ(PyramidManifest::FromJson(v, "m").format_version, old[18] - '0');
+    EXPECT_EQ(PyramidManifest::FromJson(v, "m").ToJson(), json);
+  }
+  std::string v4 = json;
+  v4.replace(v4.find("\"format_version\": 3"), 19, "\"format_version\": 4");
+  EXPECT_EQ(ManifestError(v4), "m: format version 4 is not supported (this library reads versions 1 to 3)");
   EXPECT_THROW(PyramidManifest::FromJson("{", "m"), InputError);
   EXPECT_THROW(PyramidManifest::FromJson(R"({"format":"planet-pyramid"})", "m"), InputError);
 }
@@ -263,8 +265,8 @@ TEST(Manifest, RefusesIntegersOutsideTheirRangesNamingTheField) {
             "m: tile_size must be a power of two in 64..1024, got 100");
   EXPECT_EQ(ManifestError(EditedManifest("\"border\": 2", "\"border\": 0")),
             "m: border must be an integer in 1..4, got 0");
-  EXPECT_EQ(ManifestError(EditedManifest("\"format_version\": 2", "\"format_version\": 2.0")),
-            "m: format_version must be an integer in 0..1073741824, got 2.0");
+  EXPECT_EQ(ManifestError(EditedManifest("\"format_version\": 3", "\"format_version\": 3.0")),
+            "m: format_version must be an integer in 0..1073741824, got 3.0");
   EXPECT_EQ(ManifestError(EditedManifest("\"max_level\": 1", "\"max_level\": -1")),
             "m: max_level must be an integer in 0..30, got -1");
   EXPECT_EQ(ManifestError(EditedManifest("\"tiles\": 2", "\"tiles\": 25")),
@@ -354,9 +356,9 @@ TEST(Stores, ArchiveReaderSkipsRowsThatAreNoTileAndRefusesANullManifest) {
   for (Face f = 0; f < 6; ++f) keys.emplace_back(f, 0, 0, 0);
   WriteStore(StoreFormat::kArchive, d / "a.partial", d / "a.sqlite", keys);
   ExecSql(d / "a.sqlite",
-          "INSERT INTO tiles (id, level, data) VALUES (0, 0, x'00'), (" +
+          "INSERT INTO tiles (id, level, data, crc32) VALUES (0, 0, x'00', 0), (" +
               std::to_string(static_cast<std::int64_t>(TileKey(1, 1, 0, 0).id())) +
-              ", 0, x'00')");
+              ", 0, x'00', 0)");
   {
     auto s = TileStore::Open((d / "a.sqlite").string());
     const auto ids = s->TileIds(0);

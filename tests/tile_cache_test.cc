@@ -5,6 +5,7 @@
 #include "planet/tile_cache.h"
 
 #include <gtest/gtest.h>
+#include <zlib.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -47,7 +48,10 @@ TEST_F(TileCacheTest, BytesAndImagesEqualTheStoresAndTagsAreStrong) {
     const auto bytes = cache.Bytes(key);
     ASSERT_TRUE(bytes);
     EXPECT_EQ(bytes->bytes, *global_->ReadBytes(key));
-    EXPECT_EQ(bytes->etag, StrongETag(bytes->bytes));
+    const auto crc = static_cast<std::uint32_t>(crc32(0, bytes->bytes.data(),
+                                                      static_cast<uInt>(bytes->bytes.size())));
+    EXPECT_EQ(bytes->etag, StrongETag(global_->generation(), bytes->bytes.size(), crc));
+    EXPECT_EQ(bytes->etag.substr(1, 9), global_->generation() + "-");
     EXPECT_EQ(bytes->etag.front(), '"');
     EXPECT_EQ(bytes->etag.back(), '"');
     const auto image = cache.Image(key);
@@ -60,7 +64,8 @@ TEST_F(TileCacheTest, BytesAndImagesEqualTheStoresAndTagsAreStrong) {
   const TileCacheStats before = cache.stats();
   EXPECT_EQ(cache.Bytes(TileKey(0, 2, 1, 1)), a);
   EXPECT_EQ(cache.stats().hits, before.hits + 1);
-  EXPECT_EQ(StrongETag({}), "\"0-00000000\"");
+  EXPECT_EQ(StrongETag("", 0, 0), "\"0-00000000\"");
+  EXPECT_EQ(StrongETag("1becd671", 0x4a2, 0xdeadbeef), "\"1becd671-4a2-deadbeef\"");
 }
 
 TEST_F(TileCacheTest, AbsentTilesAreNullAndRemembered) {

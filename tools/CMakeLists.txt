@@ -3,12 +3,13 @@
 # its own so that tests and fuzzers link the same code.
 add_library(planet_server STATIC
   planet-tile/server/http_util.cc
+  planet-tile/server/generations.cc
   planet-tile/server/tile_service.cc
   planet-tile/server/http_server.cc
 )
 target_include_directories(planet_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/planet-tile/server)
 target_link_libraries(planet_server PUBLIC planet::planet Boost::headers Threads::Threads
-  PRIVATE planet_warnings nlohmann_json::nlohmann_json)
+  PRIVATE planet_warnings nlohmann_json::nlohmann_json PkgConfig::libdeflate)
 
 # planet-tile: one small file per subcommand, each a thin user of the library.
 add_executable(planet-tile

@@ -29,6 +29,7 @@
 #include <thread>
 #include <tuple>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "planet/image_io.h"
 #include "pyramid_build.h"
@@ -1352,6 +1353,7 @@ std::vector<VerifyFault> VerifyPyramid(const TileStore& store, std::size_t max_f
       fault("level " + std::to_string(level) + ": " + std::to_string(ids.size()) + " of " +
             std::to_string(all) + " tiles of a global pyramid");
     }
+    std::unordered_set<std::uint64_t> unreadable;  // faults already reported
     // Decoded tiles, a bounded cache (Hilbert order keeps neighbours near).
     std::list<std::pair<std::uint64_t, std::shared_ptr<const TileImage>>> lru;
     std::unordered_map<std::uint64_t, decltype(lru)::iterator> index;
@@ -1367,7 +1369,10 @@ std::vector<VerifyFault> VerifyPyramid(const TileStore& store, std::size_t max_f
           auto t = store.ReadTile(key);
           if (t) img = std::make_shared<const TileImage>(std::move(*t));
         } catch (const InputError& e) {
+          // Unreadable, corrupt (its index's size or CRC-32) or undecodable:
+          // said once, here.
           fault(std::string(e.what()));
+          unreadable.insert(key.id());
         }
       }
       lru.emplace_front(key.id(), img);
@@ -1388,7 +1393,7 @@ std::vector<VerifyFault> VerifyPyramid(const TileStore& store, std::size_t max_f
       }
       const auto img = get(key);
       if (!img) {
-        fault("tile " + key.ToString() + " does not decode");
+        if (!unreadable.count(id)) fault("tile " + key.ToString() + " is listed but absent");
         continue;
       }
       // Seams: every border pixel equals the interior pixel it copies.

@@ -389,10 +389,10 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
     throw;
   }
 
-  // Every other tile keeps its bytes: hard links into the staged directory
-  // (a copy where links are not possible), rows copied into an archive.
+  // Every other tile keeps its bytes, read and checked from the old
+  // pyramid: hard links into the staged directory (a copy where links are
+  // not possible), rows copied into an archive (TileWriter::PutFrom).
   std::vector<std::pair<TileKey, TileValueRange>> ranges = loop.ranges();
-  const bool directory = po.store == StoreFormat::kDirectory;
   const bool elevation = format.type != TileDataType::kRgba8;
   const float nan = std::numeric_limits<float>::quiet_NaN();
   for (int l = 0; l <= max_level; ++l) {
@@ -404,18 +404,7 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
         if (!r) throw InputError("'" + o.pyramid + "' has no value range for tile " + key.ToString());
         range = *r;
       }
-      if (directory) {
-        const std::string rel = DirectoryTilePath(key, format);
-        const fs::path from = fs::path(o.pyramid) / rel, to = staging / rel;
-        fs::create_directories(to.parent_path());
-        std::error_code ec;
-        fs::create_hard_link(from, to, ec);
-        if (ec) fs::copy_file(from, to, fs::copy_options::overwrite_existing);
-      } else {
-        const auto bytes = old_store.ReadBytes(key);
-        if (!bytes) throw InputError("'" + o.pyramid + "' lacks tile " + key.ToString());
-        writer->Put(key, EncodedTile{*bytes, range});
-      }
+      writer->PutFrom(key, old_store, range);
       ranges.emplace_back(key, range);
       ++result.tiles_kept;
     }

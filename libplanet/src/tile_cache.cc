@@ -1,7 +1,5 @@
 #include "planet/tile_cache.h"
 
-#include <libdeflate.h>
-
 #include <cmath>
 #include <cstdio>
 #include <list>
@@ -13,13 +11,12 @@
 
 namespace planet {
 
-std::string StrongETag(std::span<const std::uint8_t> bytes) {
-  // libdeflate's CRC-32 (the zlib polynomial) runs at several GB/s with
-  // carry-less multiplication: a tile's tag costs microseconds.
-  const std::uint32_t crc = libdeflate_crc32(0, bytes.data(), bytes.size());
+std::string StrongETag(std::string_view generation, std::size_t size, std::uint32_t crc32) {
   char text[48];
-  std::snprintf(text, sizeof text, "\"%zx-%08x\"", bytes.size(), static_cast<unsigned>(crc));
-  return text;
+  std::snprintf(text, sizeof text, "%zx-%08x\"", size, static_cast<unsigned>(crc32));
+  std::string tag = "\"";
+  if (!generation.empty()) tag.append(generation).push_back('-');
+  return tag + text;
 }
 
 namespace {
@@ -98,11 +95,12 @@ std::shared_ptr<const TileCache::Entry> TileCache::Lookup(std::uint64_t key, boo
       entry->image = std::move(image);
     }
   } else {
-    std::optional<std::vector<std::uint8_t>> bytes = store_->ReadBytes(tile);
+    // The store checked the bytes against its index and gives their CRC-32.
+    std::optional<StoredBytes> bytes = store_->Read(tile);
     if (bytes) {
       auto stored = std::make_shared<StoredTile>();
-      stored->etag = StrongETag(*bytes);
-      stored->bytes = std::move(*bytes);
+      stored->etag = StrongETag(store_->generation(), bytes->bytes.size(), bytes->crc32);
+      stored->bytes = std::move(bytes->bytes);
       entry->charge += stored->bytes.size() + stored->etag.size();
       entry->stored = std::move(stored);
     }

@@ -1,4 +1,7 @@
 // planet-tile serve: a pyramid over HTTP (docs/server.md).
+#include <malloc.h>
+
+#include <chrono>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -17,7 +20,11 @@ struct ServeOptions {
   std::string pyramid;
   server::ServerOptions server;
   int cache_mb = 256;
+  std::string public_url;
 };
+
+// How often the server looks for a new generation of its pyramid.
+constexpr std::chrono::milliseconds kWatchPeriod{500};
 
 int RunServe(const ServeOptions& o) {
   // Open (and so check) the pyramid before binding: a missing or corrupt
@@ -26,19 +33,32 @@ int RunServe(const ServeOptions& o) {
   if (o.cache_mb < 0 || o.cache_mb > (1 << 20)) {
     throw UsageError("--cache-mb " + std::to_string(o.cache_mb) + " is outside 0..1048576");
   }
-  auto cache = std::make_shared<const TileCache>(
-      store, static_cast<std::size_t>(o.cache_mb) * 1024 * 1024);
-  auto service = std::make_shared<const server::TileService>(cache, o.pyramid);
+  // Large response buffers (a 10,000-point profile is ~2 MB of JSON) from
+  // their own mappings, returned to the system when freed: glibc's dynamic
+  // threshold would move them into the heap after the first, where freed
+  // memory stays with the process (docs/server.md, "Memory").
+  mallopt(M_MMAP_THRESHOLD, 256 * 1024);
+  server::ServiceOptions so;
+  so.cache_bytes = static_cast<std::size_t>(o.cache_mb) * 1024 * 1024;
+  so.public_url = o.public_url;
+  std::shared_ptr<server::TileService> service;
+  try {
+    service = std::make_shared<server::TileService>(store, o.pyramid, so);
+  } catch (const std::invalid_argument& e) {
+    throw UsageError(std::string("--public-url: ") + e.what());
+  }
   server::HttpServer http(service, o.server);
+  service->set_connection_stats([&http] { return http.connection_stats(); });
+  service->Watch(kWatchPeriod);
   const PyramidManifest& m = store->manifest();
-  const server::ServerOptions& so = o.server;
+  const server::ServerOptions& sv = o.server;
   std::printf("planet-tile serve: http://%s:%d/ serving %s (%s %s, levels %d..%d, %llu tiles) "
               "with %d threads, %d MiB tile cache\n",
-              so.host.find(':') == std::string::npos ? so.host.c_str()
-                                                     : ("[" + so.host + "]").c_str(),
+              sv.host.find(':') == std::string::npos ? sv.host.c_str()
+                                                     : ("[" + sv.host + "]").c_str(),
               http.port(), o.pyramid.c_str(), StoreFormatName(store->format()), m.kind.c_str(),
               m.min_level, m.max_level, static_cast<unsigned long long>(m.total_tiles()),
-              so.threads > 0 ? so.threads : static_cast<int>(std::thread::hardware_concurrency()),
+              sv.threads > 0 ? sv.threads : static_cast<int>(std::thread::hardware_concurrency()),
               o.cache_mb);
   std::fflush(stdout);
   http.Run(true);
@@ -79,6 +99,11 @@ void AddServeCommand(CLI::App& app, Runner& run) {
       ->check(CLI::Range(1, 1000000));
   cmd->add_flag("--reuse-port", opts->server.reuse_port,
                "Let several serve processes share the port (SO_REUSEPORT)");
+  cmd->add_option("--public-url", opts->public_url,
+                  "The URL clients reach this server at, for /metadata's tile URLs "
+                  "(default: root-relative URLs)");
+  cmd->add_option("--access-log", opts->server.access_log,
+                  "Write one line per request to FILE (appended), or - for standard output");
   cmd->callback([opts, &run] { run = [opts] { return RunServe(*opts); }; });
 }
 

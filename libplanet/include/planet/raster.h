@@ -21,14 +21,9 @@
 #include <string>
 #include <vector>
 
-namespace planet {
+#include "planet/error.h"
 
-/// Bad or unusable input data (a missing, corrupt or unsupported file, a
-/// georeferencing we refuse): the message names the input and the problem.
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
+namespace planet {
 
 /// The sample types libplanet reads.
 enum class SampleType : std::uint8_t { kUInt8, kUInt16, kInt16, kFloat32, kFloat64 };

@@ -7,13 +7,22 @@
 // bytes are encoded and decoded and how they are stored and found; it knows
 // nothing of rasters or resampling (pyramid.h makes the tiles).
 //
-// Readers open either format behind one interface, TileStore. Writers
-// (TileWriter) write into a staging location so that an interrupted build
-// never leaves a tile that looks complete but is not, and can be resumed:
-// a directory writer writes each tile file atomically (temporary file, then
-// rename); the archive writer commits tiles in SQLite transactions and packs
-// them, sorted by id, into the final file at the end (so that the file's
-// bytes do not depend on the order tiles were produced in).
+// Readers open either format behind one interface, TileStore. A store is
+// one *generation* of the pyramid at its path: the tree or file that was
+// there when it was opened, read consistently until the store is closed,
+// whatever is published at the path meanwhile (Superseded() says when a
+// newer one is there). Every tile is checked against the pyramid's index
+// (its size and CRC-32) as it is read; a directory's files are read beneath
+// its open descriptor without following any symbolic link.
+//
+// Writers (TileWriter) write into a staging location so that an interrupted
+// build never leaves a tile that looks complete but is not, and can be
+// resumed: a directory writer writes each tile file atomically (temporary
+// file, then rename); the archive writer commits tiles in SQLite
+// transactions and packs them, sorted by id, into the final file at the end
+// (so that the file's bytes do not depend on the order tiles were produced
+// in). Finishing publishes the result atomically (docs/formats.md,
+// "Publication"): readers see the old pyramid or the new one, never a mix.
 #pragma once
 
 #include <cstdint>
@@ -24,15 +33,34 @@
 #include <string_view>
 #include <vector>
 
+#include "planet/error.h"
 #include "planet/tile.h"
 
 namespace planet {
 
 /// The version of docs/formats.md that this library writes (and reads).
-inline constexpr int kPyramidFormatVersion = 2;
+/// Version 3 adds every tile's size and CRC-32 to the pyramid's index.
+inline constexpr int kPyramidFormatVersion = 3;
 /// The oldest version it reads: version 1 pyramids are version 2 pyramids
-/// whose imagery tiles are all RGBA PNGs.
+/// whose imagery tiles are all RGBA PNGs; versions 1 and 2 carry no
+/// checksums.
 inline constexpr int kOldestPyramidFormatVersion = 1;
+
+/// Why a tile that the pyramid's index lists could not be read
+/// (TileStore::Read): the store is damaged or changing, not the request.
+class TileReadError : public InputError {
+ public:
+  enum class Kind {
+    kUnavailable,  ///< its file is missing or an I/O error occurred: may pass (retry)
+    kRefused,      ///< a symbolic link, not a regular file, or larger than MaxTileBytes
+    kCorrupt,      ///< its size or CRC-32 differs from the index's: the bytes are wrong
+  };
+  TileReadError(Kind kind, const std::string& message) : InputError(message), kind_(kind) {}
+  Kind kind() const { return kind_; }
+
+ private:
+  Kind kind_;
+};
 
 /// What one stored sample is.
 enum class TileDataType : std::uint8_t {
@@ -84,6 +112,11 @@ struct TileFormat {
   const char* extension() const;
 };
 
+/// The largest stored tile readers accept, bytes: twice the decoded size
+/// (stored_size^2 * channels * 4) plus 1 MiB, far above what any encoding
+/// writes. A larger file is refused before it is read.
+std::uint64_t MaxTileBytes(const TileFormat& format);
+
 /// The smallest and largest valid value of an elevation tile (all its stored
 /// pixels, border included, as stored: after int16 quantisation), the data's
 /// units; NaN, NaN for a tile with no valid pixel.
@@ -132,7 +165,7 @@ struct TileImage {
   }
 };
 
-/// Decodes tile bytes of `format`. Throws InputError (raster.h) naming
+/// Decodes tile bytes of `format`. Throws InputError (error.h) naming
 /// `what` when the bytes are not a valid tile of that format.
 TileImage DecodeTile(const TileFormat& format, std::span<const std::uint8_t> bytes,
                      const std::string& what);
@@ -220,22 +253,45 @@ const char* StoreFormatName(StoreFormat format);
 /// "tiles/F/L/X/Y.EXT".
 std::string DirectoryTilePath(const TileKey& tile, const TileFormat& format);
 
-/// Reads a pyramid in either format. Thread-safe: many threads may read.
+/// A tile's bytes as stored, and their CRC-32 (zlib's polynomial).
+struct StoredBytes {
+  std::vector<std::uint8_t> bytes;
+  std::uint32_t crc32 = 0;
+};
+
+/// Reads one generation of a pyramid in either format. Thread-safe: many
+/// threads may read.
 class TileStore {
  public:
   /// Opens the pyramid at `path`: a directory holding manifest.json, or a
   /// SQLite archive file. Throws InputError naming the path (missing, not a
-  /// pyramid, unreadable or invalid manifest, unsupported version).
+  /// pyramid, unreadable or invalid manifest or index, unsupported version).
   static std::unique_ptr<TileStore> Open(const std::string& path);
   virtual ~TileStore() = default;
 
   /// The pyramid's manifest.
   const PyramidManifest& manifest() const { return manifest_; }
+  /// The path it was opened from, as given.
+  const std::string& path() const { return path_; }
+  /// This generation's name: the CRC-32 of the manifest as stored (8 lower
+  /// case hex digits). It depends on the pyramid's content only (the same
+  /// input and options give the same generation in any release), and two
+  /// generations of one path differ in it unless their tiles are the same.
+  const std::string& generation() const { return generation_; }
+  /// Whether `path()` now holds another generation than this store reads
+  /// (a build, `add` or `merge` published a new one). False while the path
+  /// is missing (there is nothing newer to open). Cheap: one stat().
+  bool Superseded() const;
   /// Which format this store is.
   virtual StoreFormat format() const = 0;
-  /// The bytes of `tile` as stored; nullopt when the pyramid has no such
-  /// tile. Throws InputError when the store cannot be read.
-  virtual std::optional<std::vector<std::uint8_t>> ReadBytes(const TileKey& tile) const = 0;
+  /// The bytes of `tile` as stored, checked against the index (size and
+  /// CRC-32, format version 3); nullopt when the pyramid has no such tile
+  /// (its index does not list it, or a level it lacks). Throws
+  /// TileReadError when a listed tile cannot be read or is corrupt, and
+  /// InputError when the store itself cannot be read.
+  virtual std::optional<StoredBytes> Read(const TileKey& tile) const = 0;
+  /// Read's bytes alone.
+  std::optional<std::vector<std::uint8_t>> ReadBytes(const TileKey& tile) const;
   /// The ids of every stored tile of `level`, ascending.
   virtual std::vector<std::uint64_t> TileIds(int level) const = 0;
   /// The recorded value range of an elevation tile; nullopt when the tile
@@ -247,11 +303,29 @@ class TileStore {
   std::optional<TileImage> ReadTile(const TileKey& tile) const;
 
  protected:
-  explicit TileStore(PyramidManifest manifest) : manifest_(std::move(manifest)) {}
+  /// A store of `manifest`, named `generation`, read from `path`, whose
+  /// file (st_dev, st_ino) was `identity` when opened (Superseded compares
+  /// with it; {0, 0}: never superseded).
+  TileStore(PyramidManifest manifest, std::string path = "", std::string generation = "",
+            std::pair<std::uint64_t, std::uint64_t> identity = {0, 0})
+      : manifest_(std::move(manifest)),
+        path_(std::move(path)),
+        generation_(std::move(generation)),
+        identity_(identity) {}
 
  private:
   PyramidManifest manifest_;
+  std::string path_;
+  std::string generation_;
+  std::pair<std::uint64_t, std::uint64_t> identity_;
 };
+
+/// Removes the retired generations beside the pyramid at `path`
+/// ("PATH.retired-*", left by publications: docs/formats.md, "Publication")
+/// that no reader holds open and whose grace period (10 s) has passed.
+/// Publishing sweeps them too; a long-running reader that lets go of an old
+/// generation calls this. Never throws; returns how many it removed.
+int RemoveRetiredGenerations(const std::string& path);
 
 /// Writes a pyramid's tiles into a staging location and finishes it into
 /// its final place. Put is thread-safe.
@@ -277,6 +351,13 @@ class TileWriter {
   /// Stores one tile. A tile becomes visible to Has (and to a later resume)
   /// only once it is wholly stored. Throws std::runtime_error.
   virtual void Put(const TileKey& tile, const EncodedTile& encoded) = 0;
+  /// Stores `tile` as `source` holds it, with `range` (a tile an `add` keeps):
+  /// read and checked through source.Read, then hard-linked where both are
+  /// directories on one file system, else written. Throws TileReadError or
+  /// InputError for an unreadable source tile (or its absence), and
+  /// std::runtime_error for a failed write.
+  virtual void PutFrom(const TileKey& tile, const TileStore& source,
+                       const TileValueRange& range) = 0;
   /// Makes every tile Put so far durable (for a resume) before returning.
   virtual void Flush() = 0;
   /// Takes over the complete tiles that another writer of the same store
@@ -287,9 +368,10 @@ class TileWriter {
   /// there are ignored; a directory that holds no staged tiles adds none.
   /// Throws std::runtime_error.
   virtual void Import(const std::string& other_staging) = 0;
-  /// Writes the manifest, moves the finished pyramid to `final_path`
-  /// (replacing what is there) and removes the staging location. `ranges`
-  /// gives every tile's value range (elevation), in any order. Throws
+  /// Writes the index and the manifest, publishes the finished pyramid at
+  /// `final_path` atomically (replacing what is there: docs/formats.md,
+  /// "Publication") and removes the staging location. `ranges` gives every
+  /// tile's value range (elevation), in any order. Throws
   /// std::runtime_error.
   virtual void Finish(const PyramidManifest& manifest,
                       const std::vector<std::pair<TileKey, TileValueRange>>& ranges,

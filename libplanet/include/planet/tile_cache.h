@@ -26,6 +26,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "planet/body.h"
@@ -38,15 +39,17 @@ namespace planet {
 
 /// A tile's bytes as stored, shared and immutable.
 struct StoredTile {
-  std::vector<std::uint8_t> bytes;  ///< exactly what TileStore::ReadBytes returned
-  /// A strong entity tag for these bytes: the quoted text
-  /// "\"<length hex>-<CRC-32 hex>\"" (RFC 9110 section 8.8.3). Equal bytes
-  /// give equal tags, in any pyramid and any run.
+  std::vector<std::uint8_t> bytes;  ///< exactly what TileStore::Read returned
+  /// A strong entity tag for these bytes in this generation of the pyramid:
+  /// the quoted text "\"<generation>-<length hex>-<CRC-32 hex>\"" (RFC 9110
+  /// section 8.8.3; "\"<length hex>-<CRC-32 hex>\"" for a store without a
+  /// generation). Equal bytes of one generation give equal tags in any run.
   std::string etag;
 };
 
-/// The strong ETag StoredTile::etag holds for `bytes`.
-std::string StrongETag(std::span<const std::uint8_t> bytes);
+/// The strong ETag StoredTile::etag holds for a tile of `size` bytes with
+/// CRC-32 `crc32` in the generation `generation` (TileStore::generation()).
+std::string StrongETag(std::string_view generation, std::size_t size, std::uint32_t crc32);
 
 /// Counters of a TileCache, since it was made. A consistent snapshot of
 /// each counter, not of all of them together.

@@ -12,6 +12,8 @@
 #include <boost/beast/http.hpp>
 #include <chrono>
 #include <csignal>
+#include <cstdio>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -50,11 +52,82 @@ const std::string& CurrentHttpDate() {
   return text;
 }
 
+// One line per request (--access-log): the Combined Log Format, then the
+// pyramid generation that answered and the time taken in milliseconds.
+class AccessLog {
+ public:
+  explicit AccessLog(const std::string& where) {
+    if (where.empty()) return;
+    if (where == "-") {
+      file_ = stdout;
+      return;
+    }
+    file_ = std::fopen(where.c_str(), "a");
+    if (!file_) {
+      throw std::runtime_error("cannot open access log '" + where + "': " + std::strerror(errno));
+    }
+    own_ = true;
+  }
+  ~AccessLog() {
+    if (own_) std::fclose(file_);
+  }
+  AccessLog(const AccessLog&) = delete;
+  AccessLog& operator=(const AccessLog&) = delete;
+  bool on() const { return file_ != nullptr; }
+  void Write(const std::string& line) {
+    std::lock_guard lock(mutex_);
+    std::fputs(line.c_str(), file_);
+    std::fflush(file_);
+  }
+
+ private:
+  std::FILE* file_ = nullptr;
+  bool own_ = false;
+  std::mutex mutex_;
+};
+
+// Client text for the log: printable ASCII, quotes and backslashes escaped,
+// at most 512 bytes.
+std::string LogText(std::string_view text) {
+  if (text.empty()) return "-";
+  std::string out;
+  for (std::size_t i = 0; i < text.size() && i < 512; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c == '"' || c == '\\') {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c >= 0x20 && c < 0x7f) {
+      out += static_cast<char>(c);
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02x", c);
+      out += hex;
+    }
+  }
+  return out;
+}
+
+// [10/Oct/2000:13:55:36 +0000]
+std::string LogDate() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  static constexpr const char* kMonths[] = {"Jan", "Feb", "Mar", "Apr", "May", "Jun",
+                                            "Jul", "Aug", "Sep", "Oct", "Nov", "Dec"};
+  char text[40];
+  std::snprintf(text, sizeof text, "[%02d/%s/%04d:%02d:%02d:%02d +0000]", tm.tm_mday,
+                kMonths[tm.tm_mon % 12], tm.tm_year + 1900, tm.tm_hour, tm.tm_min, tm.tm_sec);
+  return text;
+}
+
 }  // namespace
 
 struct HttpServer::Impl {
   std::shared_ptr<const TileService> service;
   ServerOptions options;
+  std::unique_ptr<AccessLog> log;
+  // Buffer capacity held by connections between requests (/health).
+  std::atomic<std::int64_t> idle_buffer_bytes{0};
   std::unique_ptr<net::io_context> ioc;
   // The acceptor, timers and signals run on one strand: Stop() and the
   // accept loop never race.
@@ -92,7 +165,10 @@ class Session : public std::enable_shared_from_this<Session> {
       : server_(server), stream_(std::move(socket)) {
     server_.open.fetch_add(1, std::memory_order_relaxed);
   }
-  ~Session() { server_.open.fetch_sub(1, std::memory_order_relaxed); }
+  ~Session() {
+    Charge(0);
+    server_.open.fetch_sub(1, std::memory_order_relaxed);
+  }
 
   void Start(bool refuse) {
     net::dispatch(stream_.get_executor(), [self = shared_from_this(), refuse] {
@@ -106,50 +182,94 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
  private:
+  // What this connection holds while it waits for a request: its input
+  // buffer (at most the 8 KiB head limit) and nothing of the last response.
+  std::size_t RetainedBytes() const {
+    return buffer_.capacity() + response_.text.capacity() +
+           (parser_ ? parser_->get().body().capacity() : 0);
+  }
+  // Counts `bytes` as this connection's idle buffers (0: none).
+  void Charge(std::size_t bytes) {
+    server_.idle_buffer_bytes.fetch_add(static_cast<std::int64_t>(bytes) -
+                                            static_cast<std::int64_t>(charged_),
+                                        std::memory_order_relaxed);
+    charged_ = bytes;
+  }
+
   void Read() {
     parser_.emplace();
     parser_->header_limit(kHeaderLimit);
     parser_->body_limit(kBodyLimit);
+    Charge(RetainedBytes());
     // One deadline for idling and for sending the whole request head: a
     // client that trickles bytes is closed when it runs out.
     stream_.expires_after(std::chrono::seconds(server_.options.request_timeout_s));
+    // The head first: its framing is checked before any body byte is read.
+    http::async_read_header(stream_, buffer_, *parser_,
+                            beast::bind_front_handler(&Session::OnHeader, shared_from_this()));
+  }
+
+  // Whether `ec` ended the read; if so, the connection was answered or closed.
+  bool ReadFailed(beast::error_code ec) {
+    if (!ec) return false;
+    if (ec == http::error::end_of_stream) {
+      Close();
+    } else if (ec == beast::error::timeout) {
+      server_.timeouts.fetch_add(1, std::memory_order_relaxed);  // the stream closed the socket
+    } else if (ec == http::error::header_limit) {
+      Refuse(431, "request head is larger than " + std::to_string(kHeaderLimit) + " bytes");
+    } else if (ec == http::error::body_limit) {
+      Refuse(413, "request body is larger than " + std::to_string(kBodyLimit) + " bytes");
+    } else if (ec.category() == http::make_error_code(http::error::bad_target).category() &&
+               ec != http::error::partial_message) {
+      Refuse(400, "malformed HTTP request: " + ec.message());
+    } else {
+      Close();  // the connection failed
+    }
+    return true;
+  }
+
+  void OnHeader(beast::error_code ec, std::size_t) {
+    Charge(0);
+    started_ = std::chrono::steady_clock::now();
+    if (ReadFailed(ec)) return;
+    // RFC 9112 framing and Host, before the body (docs/server.md).
+    const auto& req = parser_->get();
+    RequestFraming framing;
+    framing.version = req.version();
+    for (const auto& field : req) {
+      const http::field name = field.name();
+      if (name == http::field::transfer_encoding) framing.transfer_encoding.push_back(Sv(field.value()));
+      if (name == http::field::content_length) framing.content_length.push_back(Sv(field.value()));
+      if (name == http::field::host) framing.host.push_back(Sv(field.value()));
+    }
+    try {
+      CheckFraming(framing);
+    } catch (const HttpError& e) {
+      return Refuse(e.status, e.what());
+    }
+    if (parser_->is_done()) return OnRead({}, 0);
     http::async_read(stream_, buffer_, *parser_,
                      beast::bind_front_handler(&Session::OnRead, shared_from_this()));
   }
 
   void OnRead(beast::error_code ec, std::size_t) {
-    if (ec == http::error::end_of_stream) return Close();
-    if (ec == beast::error::timeout) {
-      server_.timeouts.fetch_add(1, std::memory_order_relaxed);
-      return;  // the stream closed the socket
-    }
-    if (ec == http::error::header_limit) {
-      return Refuse(431, "request head is larger than " + std::to_string(kHeaderLimit) + " bytes");
-    }
-    if (ec == http::error::body_limit) {
-      return Refuse(413, "request body is larger than " + std::to_string(kBodyLimit) + " bytes");
-    }
-    if (ec) {
-      if (ec.category() == http::make_error_code(http::error::bad_target).category() &&
-          ec != http::error::partial_message) {
-        return Refuse(400, "malformed HTTP request: " + ec.message());
-      }
-      return Close();  // the connection failed
-    }
+    if (ReadFailed(ec)) return;
     const auto& req = parser_->get();
     Request request;
     request.method = Sv(req.method_string());
     request.target = Sv(req.target());
-    request.host = Sv(req[http::field::host]);
     request.if_none_match = Sv(req[http::field::if_none_match]);
     request.range = Sv(req[http::field::range]);
     request.if_range = Sv(req[http::field::if_range]);
+    request.accept_encoding = Sv(req[http::field::accept_encoding]);
     server_.busy.fetch_add(1, std::memory_order_relaxed);
     counted_busy_ = true;
     response_ = server_.service->Handle(request);
     ++served_;
     const bool keep = req.keep_alive() && !server_.stopping.load(std::memory_order_relaxed) &&
                       served_ < server_.options.max_requests_per_connection;
+    if (server_.log->on()) Log(&req);
     Send(keep, req.version());
   }
 
@@ -158,7 +278,34 @@ class Session : public std::enable_shared_from_this<Session> {
     response_ = TileService::Error(status, message);
     server_.busy.fetch_add(1, std::memory_order_relaxed);
     counted_busy_ = true;
+    if (server_.log->on()) Log(parser_ && parser_->is_header_done() ? &parser_->get() : nullptr);
     Send(false, 11);
+  }
+
+  void Log(const http::request<http::string_body>* req) {
+    beast::error_code ec;
+    const auto remote = stream_.socket().remote_endpoint(ec);
+    const double ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started_)
+            .count();
+    std::string line = ec ? "-" : remote.address().to_string();
+    line += " - - " + LogDate() + " \"";
+    if (req) {
+      line += LogText(Sv(req->method_string())) + " " + LogText(Sv(req->target())) +
+              (req->version() == 10 ? " HTTP/1.0" : " HTTP/1.1");
+    } else {
+      line += "-";
+    }
+    char tail[96];
+    std::snprintf(tail, sizeof tail, "\" %d %zu", response_.status,
+                  response_.head ? std::size_t{0} : response_.body().size());
+    line += tail;
+    line += " \"" + (req ? LogText(Sv((*req)[http::field::referer])) : "-") + "\" \"" +
+            (req ? LogText(Sv((*req)[http::field::user_agent])) : "-") + "\" ";
+    std::snprintf(tail, sizeof tail, "%s %.3f\n",
+                  response_.generation.empty() ? "-" : response_.generation.c_str(), ms);
+    line += tail;
+    server_.log->Write(line);
   }
 
   void Send(bool keep_alive, unsigned version) {
@@ -193,6 +340,9 @@ class Session : public std::enable_shared_from_this<Session> {
       counted_busy_ = false;
     }
     res_.reset();
+    // Let go of the response's memory (a 2 MB profile must not stay with a
+    // keep-alive connection): a moved-into string keeps its capacity.
+    std::string().swap(response_.text);
     response_ = Response();
     if (ec == beast::error::timeout) {
       server_.timeouts.fetch_add(1, std::memory_order_relaxed);
@@ -216,6 +366,8 @@ class Session : public std::enable_shared_from_this<Session> {
   std::optional<http::response<http::span_body<const char>>> res_;
   int served_ = 0;
   bool counted_busy_ = false;
+  std::size_t charged_ = 0;  // bytes counted in server_.idle_buffer_bytes
+  std::chrono::steady_clock::time_point started_;
 };
 
 }  // namespace
@@ -277,6 +429,7 @@ HttpServer::HttpServer(std::shared_ptr<const TileService> service, const ServerO
   Impl& s = *impl_;
   s.service = std::move(service);
   s.options = options;
+  s.log = std::make_unique<AccessLog>(options.access_log);
   if (s.options.threads == 0) {
     s.options.threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   }
@@ -347,6 +500,18 @@ void HttpServer::Stop() {
 
 ServerCounters HttpServer::counters() const {
   return {impl_->connections.load(), impl_->refused.load(), impl_->timeouts.load()};
+}
+
+}  // namespace planet::server
+
+namespace planet::server {
+
+ConnectionStats HttpServer::connection_stats() const {
+  ConnectionStats c;
+  c.open = static_cast<std::uint64_t>(std::max(0, impl_->open.load(std::memory_order_relaxed)));
+  c.idle_buffer_bytes = static_cast<std::uint64_t>(
+      std::max<std::int64_t>(0, impl_->idle_buffer_bytes.load(std::memory_order_relaxed)));
+  return c;
 }
 
 }  // namespace planet::server

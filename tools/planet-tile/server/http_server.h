@@ -33,6 +33,9 @@ struct ServerOptions {
   /// SO_REUSEPORT: several server processes may bind the same port, and the
   /// kernel spreads new connections over them (Linux).
   bool reuse_port = false;
+  /// Where to write one line per request: "" (off), "-" (standard output)
+  /// or a file, appended to (docs/server.md, "Access log").
+  std::string access_log;
 };
 
 /// What the server counted, for the summary printed at exit.
@@ -64,6 +67,8 @@ class HttpServer {
   void Stop();
 
   ServerCounters counters() const;
+  /// Open connections and the buffer memory they hold between requests.
+  ConnectionStats connection_stats() const;
 
   /// The server's state (http_server.cc; public only so that its
   /// connection sessions can name it).

@@ -99,9 +99,13 @@ Target ParseTarget(std::string_view target) {
     const std::string_view raw = path.substr(0, slash);
     if (raw.empty()) {
       // A trailing slash ("/metadata/") is tolerated; "//" inside is not.
-      if (slash == std::string_view::npos) break;
+      if (slash == std::string_view::npos) {
+        out.trailing_slash = true;
+        break;
+      }
       throw HttpError(400, "request path holds an empty segment ('//')");
     }
+    if (raw.find('%') != std::string_view::npos) out.escaped = true;
     std::optional<std::string> seg = PercentDecode(raw, false);
     if (!seg) throw HttpError(400, "request path segment " + Quote(raw) + " has a bad % escape");
     if (seg->find_first_of(std::string_view("/\\\0", 3)) != std::string::npos) {
@@ -114,7 +118,10 @@ Target ParseTarget(std::string_view target) {
     out.segments.push_back(std::move(*seg));
     if (slash == std::string_view::npos) break;
     path.remove_prefix(slash + 1);
-    if (path.empty()) break;  // trailing slash
+    if (path.empty()) {
+      out.trailing_slash = true;
+      break;
+    }
   }
 
   while (!query.empty()) {
@@ -165,6 +172,19 @@ std::int64_t ParseInteger(std::string_view text, std::string_view what, std::int
     throw HttpError(400, std::string(what) + " " + std::to_string(value) + " is outside " +
                              std::to_string(lo) + ".." + std::to_string(hi));
   }
+  return value;
+}
+
+std::int64_t ParseCanonicalIndex(std::string_view text, std::string_view what) {
+  const bool digits = !text.empty() && text.size() <= 10 &&
+                      text.find_first_not_of("0123456789") == std::string_view::npos;
+  if (!digits || (text.size() > 1 && text.front() == '0')) {
+    throw HttpError(400, std::string(what) + " " + Quote(text) +
+                             " is not a tile coordinate as a canonical URL spells it "
+                             "(decimal digits, no sign, no leading zero)");
+  }
+  std::int64_t value = 0;
+  std::from_chars(text.data(), text.data() + text.size(), value);
   return value;
 }
 
@@ -248,6 +268,137 @@ bool IfNoneMatchMatches(std::string_view header, std::string_view etag) {
     header.remove_prefix(comma + 1);
   }
   return false;
+}
+
+namespace {
+
+bool EqualsNoCase(std::string_view a, std::string_view b) {
+  if (a.size() != b.size()) return false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const char x = a[i] >= 'A' && a[i] <= 'Z' ? static_cast<char>(a[i] + 32) : a[i];
+    const char y = b[i] >= 'A' && b[i] <= 'Z' ? static_cast<char>(b[i] + 32) : b[i];
+    if (x != y) return false;
+  }
+  return true;
+}
+
+// The comma-separated elements of all field lines, trimmed, empty ones
+// left out (RFC 9110 section 5.6.1: "a, , b" is "a, b").
+std::vector<std::string_view> ListElements(const std::vector<std::string_view>& lines) {
+  std::vector<std::string_view> out;
+  for (std::string_view line : lines) {
+    while (true) {
+      const std::size_t comma = line.find(',');
+      const std::string_view e = Trim(line.substr(0, comma));
+      if (!e.empty()) out.push_back(e);
+      if (comma == std::string_view::npos) break;
+      line.remove_prefix(comma + 1);
+    }
+  }
+  return out;
+}
+
+// uri-host [ ":" port ] (RFC 3986 host: IP-literal, IPv4 or reg-name).
+bool ValidHost(std::string_view host) {
+  if (host.empty() || host.size() > 255) return false;
+  std::string_view name = host, port;
+  if (host.front() == '[') {
+    const std::size_t close = host.find(']');
+    if (close == std::string_view::npos) return false;
+    const std::string_view inside = host.substr(1, close - 1);
+    if (inside.empty() ||
+        inside.find_first_not_of("0123456789abcdefABCDEF:.") != std::string_view::npos) {
+      return false;
+    }
+    name = {};
+    const std::string_view rest = host.substr(close + 1);
+    if (!rest.empty()) {
+      if (rest.front() != ':') return false;
+      port = rest.substr(1);
+    }
+  } else {
+    const std::size_t colon = host.find(':');
+    if (colon != std::string_view::npos) {
+      name = host.substr(0, colon);
+      port = host.substr(colon + 1);
+      if (name.empty()) return false;
+    }
+    for (char c : name) {
+      const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                      std::string_view("-._~!$&'()*+,;=%").find(c) != std::string_view::npos;
+      if (!ok) return false;
+    }
+  }
+  return port.size() <= 5 && port.find_first_not_of("0123456789") == std::string_view::npos;
+}
+
+}  // namespace
+
+void CheckFraming(const RequestFraming& f) {
+  if (!f.transfer_encoding.empty()) {
+    if (f.version < 11) {
+      throw HttpError(400, "Transfer-Encoding in an HTTP/1.0 request (RFC 9112 section 6.1)");
+    }
+    if (!f.content_length.empty()) {
+      throw HttpError(400, "a request with both Transfer-Encoding and Content-Length");
+    }
+    const std::vector<std::string_view> codings = ListElements(f.transfer_encoding);
+    if (codings.empty()) throw HttpError(400, "an empty Transfer-Encoding");
+    std::size_t chunked = 0;
+    for (std::string_view c : codings) chunked += EqualsNoCase(c, "chunked") ? 1 : 0;
+    if (!EqualsNoCase(codings.back(), "chunked")) {
+      throw HttpError(400, "the final transfer coding is " + Quote(codings.back()) +
+                               ", not chunked: the body's length cannot be determined "
+                               "(RFC 9112 section 6.3)");
+    }
+    if (chunked > 1) throw HttpError(400, "chunked is applied more than once (RFC 9112 section 7)");
+    if (codings.size() > 1) {
+      throw HttpError(501, "transfer coding " + Quote(codings.front()) +
+                               " is not supported (only chunked)");
+    }
+  }
+  if (!f.content_length.empty()) {
+    const std::vector<std::string_view> lengths = ListElements(f.content_length);
+    for (std::string_view l : lengths) {
+      if (l.empty() || l.size() > 19 || l.find_first_not_of("0123456789") != std::string_view::npos ||
+          l != lengths.front()) {
+        throw HttpError(400, "Content-Length " + Quote(l) + " is not one decimal length");
+      }
+    }
+    if (lengths.empty()) throw HttpError(400, "an empty Content-Length");
+  }
+  if (f.version >= 11 && f.host.size() != 1) {
+    throw HttpError(400, f.host.empty() ? "an HTTP/1.1 request without Host (RFC 9112 section 3.2)"
+                                        : "a request with more than one Host field");
+  }
+  if (f.host.size() > 1) throw HttpError(400, "a request with more than one Host field");
+  if (f.host.size() == 1 && !ValidHost(Trim(f.host.front()))) {
+    throw HttpError(400, "Host " + Quote(f.host.front()) + " is not a host[:port]");
+  }
+}
+
+bool AcceptsGzip(std::string_view accept) {
+  bool star = false, gzip = false, gzip_named = false;
+  std::vector<std::string_view> lines{accept};
+  for (std::string_view e : ListElements(lines)) {
+    const std::size_t semi = e.find(';');
+    const std::string_view coding = Trim(e.substr(0, semi));
+    bool zero = false;
+    if (semi != std::string_view::npos) {
+      std::string_view params = Trim(e.substr(semi + 1));
+      if (params.size() >= 2 && (params[0] == 'q' || params[0] == 'Q') && params[1] == '=') {
+        const std::string_view q = Trim(params.substr(2));
+        zero = !q.empty() && q.find_first_not_of("0.") == std::string_view::npos;
+      }
+    }
+    if (EqualsNoCase(coding, "gzip") || EqualsNoCase(coding, "x-gzip")) {
+      gzip_named = true;
+      gzip = !zero;
+    } else if (coding == "*") {
+      star = !zero;
+    }
+  }
+  return gzip || (!gzip_named && star);
 }
 
 std::string HttpDate(std::int64_t unix_seconds) {

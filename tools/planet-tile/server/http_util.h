@@ -36,6 +36,10 @@ struct Target {
   /// The query's (name, value) pairs in order, percent-decoded ('+' is a
   /// space in values, as HTML forms send it).
   std::vector<std::pair<std::string, std::string>> query;
+  /// Whether any path segment held a % escape ("/tiles/%30/..."), and
+  /// whether the path ended in '/': spellings a canonical URL has not.
+  bool escaped = false;
+  bool trailing_slash = false;
 
   /// The value of parameter `name`, if given. Throws HttpError 400 when it
   /// is given more than once.
@@ -63,6 +67,10 @@ double ParseNumber(std::string_view text, std::string_view what);
 /// [lo, hi] (the message gives the range).
 std::int64_t ParseInteger(std::string_view text, std::string_view what, std::int64_t lo,
                           std::int64_t hi);
+/// A path segment as a tile coordinate in its one canonical spelling:
+/// decimal digits only, no sign, no leading zero (but "0" itself), at most
+/// 10 digits. Throws HttpError 400 naming `what` ("-0", "+1", "01", "1e0").
+std::int64_t ParseCanonicalIndex(std::string_view text, std::string_view what);
 /// "lat,lon" in degrees: lat in [-90, 90], lon finite in [-360, 360].
 /// Throws HttpError 400 naming `what`.
 std::pair<double, double> ParseLatLon(std::string_view text, std::string_view what);
@@ -91,6 +99,34 @@ RangeRequest ParseRange(std::string_view header, std::uint64_t size);
 /// entity tags, weak or strong) matches the strong tag `etag` (quoted), by
 /// the weak comparison RFC 9110 section 13.1.2 prescribes for it.
 bool IfNoneMatchMatches(std::string_view header, std::string_view etag);
+
+/// The header fields that delimit a request's body and say what it
+/// addresses (RFC 9112 sections 3.2 and 6), as sent: one entry per field
+/// line.
+struct RequestFraming {
+  unsigned version = 11;  ///< 10 (HTTP/1.0) or 11
+  std::vector<std::string_view> transfer_encoding, content_length, host;
+};
+
+/// Checks a request's framing before its body is read (docs/server.md,
+/// "HTTP/1.1 framing"); throws HttpError with the status to answer before
+/// closing the connection:
+/// - Transfer-Encoding on HTTP/1.0: 400;
+/// - Transfer-Encoding whose final coding is not chunked ("chunked,
+///   identity", "xchunked"): 400 (RFC 9112 section 6.3: the body's length
+///   cannot be determined);
+/// - chunked applied twice: 400 (section 7);
+/// - a coding before chunked ("gzip, chunked"): 501, none is supported;
+/// - Transfer-Encoding with Content-Length: 400 (section 6.1);
+/// - Content-Length that is not one decimal number (or several that
+///   differ): 400;
+/// - HTTP/1.1 without exactly one Host field, or a Host value that is no
+///   uri-host[:port] (section 3.2): 400; HTTP/1.0 may omit it.
+void CheckFraming(const RequestFraming& framing);
+
+/// Whether an Accept-Encoding value accepts gzip (RFC 9110 section 12.5.3:
+/// "gzip" or "*" with a q-value above 0, "x-gzip" too).
+bool AcceptsGzip(std::string_view accept_encoding);
 
 /// An HTTP date (RFC 9110 IMF-fixdate, "Sun, 06 Nov 1994 08:49:37 GMT") for
 /// `unix_seconds`.
