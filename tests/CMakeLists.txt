@@ -73,6 +73,8 @@ target_link_libraries(tile_cache_test PRIVATE ZLIB::ZLIB)
 if(PLANET_BUILD_TOOLS)
   planet_test(server_test server_test.cc)
   planet_cli_test(cli_serve_test cli_serve_test.cc)
+  planet_cli_test(cli_publish_test cli_publish_test.cc)
+  target_link_libraries(cli_publish_test PRIVATE planet_geotiff)
   target_link_libraries(server_test PRIVATE planet_server planet_geotiff nlohmann_json::nlohmann_json
     PkgConfig::libdeflate)
 endif()
