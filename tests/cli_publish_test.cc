@@ -131,7 +131,9 @@ void ServeWhilePublishing(const std::string& a_path, const std::string& b_path,
         if (!c) c = std::make_unique<Client>(server.port());
         const std::string& key = keys[rng() % keys.size()];
         c->Send(Get("/tiles/" + key + ".f32s"));
-        const Client::Reply r = c->ReadReply();
+        Client::Reply r = c->ReadReply();
+        // The server ends a connection after 10000 requests (keep-alive).
+        if (r.headers["connection"] == "close") c.reset();
         if (r.status != 200) {
           ++failed;
           problem("status " + std::to_string(r.status) + " for " + key + ": " + r.body);

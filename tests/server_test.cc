@@ -25,6 +25,13 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+// Service options with a tile cache of `bytes`.
+ServiceOptions CacheOf(std::size_t bytes) {
+  ServiceOptions o;
+  o.cache_bytes = bytes;
+  return o;
+}
+
 int StatusOf(const std::function<void()>& f) {
   try {
     f();
@@ -211,7 +218,7 @@ class ServiceTest : public ::testing::Test {
   }
   void SetUp() override {
     cache_ = std::make_shared<TileCache>(global_, 16 << 20);
-    service_ = std::make_unique<TileService>(global_, "global", ServiceOptions{16 << 20});
+    service_ = std::make_unique<TileService>(global_, "global", CacheOf(16 << 20));
   }
 
   Response Get(const std::string& target) const {
@@ -313,7 +320,7 @@ TEST_F(ServiceTest, BadTileKeysAre400AndTilesOutsideThePyramid404) {
     EXPECT_EQ(Get(missing).status, 404) << missing;
   }
   // A regional pyramid: a tile outside its coverage is 404, not 500.
-  TileService regional(regional_, "regional", ServiceOptions{1 << 20});
+  TileService regional(regional_, "regional", CacheOf(1 << 20));
   Request r;
   r.method = "GET";
   r.target = "/tiles/3/3/0/0.f32s";
@@ -460,7 +467,7 @@ TEST(Generations, TheServiceSwitchesTogetherAndOldVersionsKeepTheirBytes) {
   const fs::path dir = testing::SuiteDir("server_generations");
   const fs::path p = dir / "pyr";
   BuildGeneration(p, 1);
-  TileService service(TileStore::Open(p.string()), "pyr", ServiceOptions{4 << 20});
+  TileService service(TileStore::Open(p.string()), "pyr", CacheOf(4 << 20));
   const std::string v1 = service.version();
   const Response t1 = GetFrom(service, "/tiles/0/1/0/0.f32s");
   ASSERT_EQ(t1.status, 200);
@@ -508,7 +515,7 @@ TEST(Generations, OldGenerationsAreDroppedAfterTheirTime) {
   const fs::path dir = testing::SuiteDir("server_generations_keep");
   const fs::path p = dir / "pyr";
   BuildGeneration(p, 0);
-  ServiceOptions o{1 << 20};
+  ServiceOptions o = CacheOf(1 << 20);
   o.keep_generation_s = 0;
   TileService service(TileStore::Open(p.string()), "pyr", o);
   const std::string v1 = service.version();
@@ -523,7 +530,7 @@ TEST(Faults, AStoreFaultIsNeverCachedAsAnAnswer) {
   const fs::path dir = testing::SuiteDir("server_faults");
   const fs::path p = dir / "pyr";
   BuildGeneration(p, 1);
-  TileService service(TileStore::Open(p.string()), "pyr", ServiceOptions{4 << 20});
+  TileService service(TileStore::Open(p.string()), "pyr", CacheOf(4 << 20));
   const fs::path tile = p / "tiles/2/1/1/0.f32s";
   const fs::path aside = dir / "aside.f32s";
   fs::rename(tile, aside);
@@ -564,7 +571,7 @@ TEST(Faults, AStoreFaultIsNeverCachedAsAnAnswer) {
     f.seekp(64);
     f.put(static_cast<char>(good[64] ^ 0x55));
   }
-  TileService fresh(TileStore::Open(p.string()), "pyr", ServiceOptions{4 << 20});
+  TileService fresh(TileStore::Open(p.string()), "pyr", CacheOf(4 << 20));
   EXPECT_EQ(GetFrom(fresh, "/tiles/2/1/1/0.f32s").status, 500);
   std::ofstream(tile, std::ios::binary) << good;
   EXPECT_EQ(GetFrom(fresh, "/tiles/2/1/1/0.f32s").status, 200);
@@ -579,7 +586,7 @@ TEST(Gzip, JsonBodiesAreGzippedForClientsThatAcceptIt) {
   const fs::path dir = testing::SuiteDir("server_gzip");
   const fs::path p = dir / "pyr";
   BuildGeneration(p, 0);
-  TileService service(TileStore::Open(p.string()), "pyr", ServiceOptions{1 << 20});
+  TileService service(TileStore::Open(p.string()), "pyr", CacheOf(1 << 20));
   Request r;
   r.method = "GET";
   r.target = "/profile?from=0,0&to=10,10&n=500";

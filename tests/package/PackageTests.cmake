@@ -167,3 +167,14 @@ if(own_kind STREQUAL "static")
   set_tests_properties(package.static.missing_dependency PROPERTIES
     FIXTURES_REQUIRED planet_installed_static)
 endif()
+
+# The package version file refuses another minor version (0.x: the API may
+# change between them).
+foreach(want 0.1 0.3 1.0)
+  add_test(NAME package.${own_kind}.refuses_version_${want}
+    COMMAND ${CMAKE_COMMAND} -S ${consumer_src} -B ${pkg_dir}/consumer-want-${want}
+            -DCMAKE_PREFIX_PATH=${own_prefix} -DPLANET_WANT_VERSION=${want})
+  set_tests_properties(package.${own_kind}.refuses_version_${want} PROPERTIES
+    FIXTURES_REQUIRED planet_installed_${own_kind}
+    PASS_REGULAR_EXPRESSION "compatible with requested version \"${want}\".*version: ${PROJECT_VERSION}")
+endforeach()

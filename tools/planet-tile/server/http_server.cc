@@ -188,8 +188,10 @@ class Session : public std::enable_shared_from_this<Session> {
     return buffer_.capacity() + response_.text.capacity() +
            (parser_ ? parser_->get().body().capacity() : 0);
   }
-  // Counts `bytes` as this connection's idle buffers (0: none).
+  // Counts `bytes` as this connection's idle buffers (0: none); no shared
+  // write when nothing changed (the steady state of a tile client).
   void Charge(std::size_t bytes) {
+    if (bytes == charged_) return;
     server_.idle_buffer_bytes.fetch_add(static_cast<std::int64_t>(bytes) -
                                             static_cast<std::int64_t>(charged_),
                                         std::memory_order_relaxed);
@@ -230,8 +232,7 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void OnHeader(beast::error_code ec, std::size_t) {
-    Charge(0);
-    started_ = std::chrono::steady_clock::now();
+    if (server_.log->on()) started_ = std::chrono::steady_clock::now();
     if (ReadFailed(ec)) return;
     // RFC 9112 framing and Host, before the body (docs/server.md).
     const auto& req = parser_->get();

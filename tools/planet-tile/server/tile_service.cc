@@ -193,7 +193,7 @@ Response TileService::Handle(const Request& request) const {
   const std::shared_ptr<const Generation> g = pyramid_.current();
   Response r;
   try {
-    r = Route(request, ParseTarget(request.target), *g);
+    r = Route(request, ParseTarget(request.target), g);
   } catch (const HttpError& e) {
     r = Error(e.status, e.what());
   } catch (const std::invalid_argument& e) {
@@ -228,7 +228,7 @@ Response TileService::Handle(const Request& request) const {
 }
 
 Response TileService::Route(const Request& request, const Target& target,
-                            const Generation& g) const {
+                            const std::shared_ptr<const Generation>& g) const {
   const auto& seg = target.segments;
   const std::string endpoint = seg.empty() ? "" : seg[0];
   const bool known = endpoint.empty() || endpoint == "tiles" || endpoint == "metadata" ||
@@ -252,26 +252,27 @@ Response TileService::Route(const Request& request, const Target& target,
     throw HttpError(405, "method " + std::string(request.method.substr(0, 16)) +
                              " is not allowed (GET, HEAD, OPTIONS)");
   }
-  if (endpoint == "tiles") return Tile(request, target);
-  if (endpoint == "metadata") return Metadata(g);
-  if (endpoint == "health") return Health(g);
-  if (endpoint == "sample") return Sample(target, g);
-  if (endpoint == "profile") return Profile(target, g);
+  if (endpoint == "tiles") return Tile(request, target, g);
+  if (endpoint == "metadata") return Metadata(*g);
+  if (endpoint == "health") return Health(*g);
+  if (endpoint == "sample") return Sample(target, *g);
+  if (endpoint == "profile") return Profile(target, *g);
   return Index();
 }
 
-Response TileService::Tile(const Request& request, const Target& target) const {
+Response TileService::Tile(const Request& request, const Target& target,
+                           std::shared_ptr<const Generation> g) const {
   target.AllowOnly({"v"});
-  // The generation: the one ?v= names (still kept), else the current one.
+  // The generation: the one ?v= names (still kept), else the current one
+  // (the request's, `g`).
   std::optional<std::string> v = target.Param("v");
-  std::shared_ptr<const Generation> g;
-  if (v) {
+  if (v && *v != g->version) {
     if (!IsVersion(*v)) {
       throw HttpError(400, "v must be a pyramid version as /metadata gives it (8 hex digits)");
     }
-    g = pyramid_.Find(*v);
-    if (!g) {
-      const std::string current = pyramid_.current()->version;
+    std::shared_ptr<const Generation> named = pyramid_.Find(*v);
+    if (!named) {
+      const std::string current = g->version;
       Response e = Error(404, "version " + *v + " of this pyramid is no longer served; the "
                               "current version is " + current + " (see /metadata)");
       json j = json::parse(e.text);
@@ -280,8 +281,7 @@ Response TileService::Tile(const Request& request, const Target& target) const {
       e.generation = current;
       return e;
     }
-  } else {
-    g = pyramid_.current();
+    g = std::move(named);
   }
   const PyramidManifest& m = g->cache->manifest();
   const std::string ext = m.format.extension();
@@ -327,6 +327,7 @@ Response TileService::Tile(const Request& request, const Target& target) const {
 
   Response r;
   r.generation = g->version;
+  r.headers.reserve(8);
   r.headers.emplace_back("ETag", tile->etag);
   // Under its version a tile's bytes never change; without one, the URL
   // follows the generations: revalidate (the ETag makes that cheap).

@@ -107,8 +107,10 @@ class TileService {
   ServiceStats stats() const;
 
  private:
-  Response Route(const Request& request, const Target& target, const Generation& g) const;
-  Response Tile(const Request& request, const Target& target) const;
+  Response Route(const Request& request, const Target& target,
+                 const std::shared_ptr<const Generation>& g) const;
+  Response Tile(const Request& request, const Target& target,
+               std::shared_ptr<const Generation> current) const;
   Response Metadata(const Generation& g) const;
   Response Health(const Generation& g) const;
   Response Sample(const Target& target, const Generation& g) const;
