@@ -38,6 +38,25 @@ planet_cli_test(cli_faces_test cli_faces_test.cc)
 target_link_libraries(cli_faces_test PRIVATE OpenImageIO::OpenImageIO)
 target_compile_definitions(cli_faces_test PRIVATE FMT_EXCEPTIONS=1)
 
+# Every public header compiles alone, strictly, and holds no compiler-
+# specific code (an engine includes any of them on its own).
+file(GLOB planet_public_headers ${PROJECT_SOURCE_DIR}/libplanet/include/planet/*.h)
+list(APPEND planet_public_headers ${PROJECT_BINARY_DIR}/libplanet/include/planet/version.h)
+foreach(header ${planet_public_headers})
+  get_filename_component(name ${header} NAME)
+  get_filename_component(stem ${header} NAME_WE)
+  set(unit ${CMAKE_CURRENT_BINARY_DIR}/headers/${stem}.cc)
+  file(WRITE ${unit}.new "#include <planet/${name}>\n")
+  configure_file(${unit}.new ${unit} COPYONLY)
+  add_test(NAME headers.${stem}.compiles_alone
+    COMMAND ${CMAKE_CXX_COMPILER} -std=c++20 -Wall -Wextra -pedantic -Werror -fsyntax-only
+            -I${PROJECT_SOURCE_DIR}/libplanet/include -I${PROJECT_BINARY_DIR}/libplanet/include
+            ${unit})
+endforeach()
+add_test(NAME headers.no_compiler_specific_code
+  COMMAND ${CMAKE_COMMAND} -DHEADERS=${PROJECT_SOURCE_DIR}/libplanet/include/planet
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_public_headers.cmake)
+
 # The installed library as an engine uses it, static and shared, through
 # CMake and pkg-config, and the Debian packages (tests/package/).
 include(package/PackageTests.cmake)

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <thread>
 
+#include "raster_block.h"
 #include "temp_dir.h"
 #include "test_geotiff.h"
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
+#include <string>
 
 #include "srgb.h"
 
@@ -58,6 +60,41 @@ PyramidSample InterpolateSample(const PyramidManifest& m, const PixelLocation& l
     r.values[3] = 255.0 * alpha / wsum;
   }
   return r;
+}
+
+PyramidSampler::PyramidSampler(const TileStore& store, std::size_t cached_tiles)
+    : store_(store),
+      body_(store.manifest().GetBody()),
+      mapping_(store.manifest().GetMapping()),
+      capacity_(std::max<std::size_t>(1, cached_tiles)) {}
+
+PyramidSample SamplePyramid(const TileStore& store, double lat, double lon,
+                            std::optional<int> level) {
+  return PyramidSampler(store, 1).Sample(lat, lon, level);
+}
+
+PyramidSample PyramidSampler::Sample(double lat, double lon, std::optional<int> level) {
+  const PyramidManifest& m = store_.manifest();
+  const int l = level.value_or(m.max_level);
+  if (l < m.min_level || l > m.max_level) {
+    throw std::invalid_argument("level " + std::to_string(l) + " is outside the pyramid's " +
+                                std::to_string(m.min_level) + ".." + std::to_string(m.max_level));
+  }
+  PyramidSample r;
+  r.location = LocatePixel(body_, mapping_, lat, lon, l, m.format.layout);
+  const std::uint64_t id = r.location.tile.id();
+  auto hit = std::find_if(cache_.begin(), cache_.end(),
+                          [id](const auto& e) { return e.first == id; });
+  if (hit == cache_.end()) {
+    std::optional<TileImage> decoded = store_.ReadTile(r.location.tile);
+    std::shared_ptr<const TileImage> img =
+        decoded ? std::make_shared<const TileImage>(std::move(*decoded)) : nullptr;
+    if (cache_.size() >= capacity_) cache_.pop_back();
+    cache_.insert(cache_.begin(), {id, std::move(img)});
+  } else {
+    std::rotate(cache_.begin(), hit, hit + 1);
+  }
+  return InterpolateSample(m, r.location, cache_.front().second.get());
 }
 
 }  // namespace planet

@@ -2,7 +2,7 @@
 // PyramidSampler and TileCache share.
 #pragma once
 
-#include "planet/pyramid.h"
+#include "planet/sample.h"
 #include "planet/store.h"
 
 namespace planet {

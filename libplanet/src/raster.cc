@@ -21,6 +21,7 @@
 #include <unordered_map>
 
 #include "geotiff.h"
+#include "raster_block.h"
 #include "oiio_module.h"
 #include "srgb.h"
 
@@ -658,7 +659,8 @@ struct RasterSource::Impl {
   }
 };
 
-RasterSource::RasterSource() : impl_(std::make_unique<Impl>()) {}
+RasterSource::RasterSource()
+    : impl_(std::make_unique<Impl>()), decoder_(std::make_unique<PixelDecoder>()) {}
 RasterSource::~RasterSource() = default;
 
 std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
@@ -816,7 +818,7 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
       impl.lut[code] = std::isfinite(v) ? v : kNaN;
     }
   }
-  PixelDecoder& d = source->decoder_;
+  PixelDecoder& d = *source->decoder_;
   d.lut = impl.lut.empty() ? nullptr : impl.lut.data();
   d.alpha_lut = impl.alpha_lut.empty() ? nullptr : impl.alpha_lut.data();
   d.channels = spec.channels;
@@ -1002,6 +1004,10 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
     impl.Insert(k, std::move(piece));
   }
   return wanted;
+}
+
+bool RasterSource::Decode(const RasterBlock& block, int x, int y, float* out) const {
+  return decoder_->Decode(block, x, y, out);
 }
 
 std::vector<float> RasterSource::PixelValues(int x, int y) const {

@@ -13,6 +13,7 @@
 #include <thread>
 #include <utility>
 
+#include "raster_block.h"
 #include "simd2.h"
 
 namespace planet {

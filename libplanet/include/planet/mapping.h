@@ -7,8 +7,10 @@
 // (f(+-1) = +-1) and is continuous across all twelve cube edges, so tiles laid
 // out as a regular grid in (u', v') meet without gaps.
 //
-// Formulations are the survey's, corrected where the text is damaged
-// (../shared/design/errata.md) and rewritten without cancellation so that
+// Formulations are the survey's (M. Lambers, "Survey of Cube Mapping Methods
+// in Interactive Computer Graphics", The Visual Computer, 2019), corrected
+// where its published text is damaged or wrong (docs/mappings.md lists each
+// correction) and rewritten without cancellation so that
 // Inverse(Forward(p)) returns p to ~1e-7 in float and ~1e-15 in double for
 // every method. docs/mappings.md gives each formula as implemented.
 #pragma once

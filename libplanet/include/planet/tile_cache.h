@@ -31,7 +31,7 @@
 
 #include "planet/body.h"
 #include "planet/mapping.h"
-#include "planet/pyramid.h"
+#include "planet/sample.h"
 #include "planet/store.h"
 #include "planet/tile.h"
 

@@ -1,0 +1,66 @@
+// libplanet: values of a pyramid at places, read one at a time or many
+// (the read side: it needs only a TileStore, nothing of the build).
+//
+// Places are geodetic latitude and longitude in degrees on the pyramid's
+// body (coords.h, step 1). Values are bilinear between the four stored pixel
+// centres around the place (tile.h, LocatePixel), which always lie within
+// one tile thanks to its border, so values are continuous across tile and
+// cube-face edges; taps without data are left out and the weights
+// renormalised. Elevation comes in the pyramid's data units (its manifest's
+// "vertical" says what a height means); imagery as 8-bit codes.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <utility>
+#include <vector>
+
+#include "planet/body.h"
+#include "planet/mapping.h"
+#include "planet/store.h"
+#include "planet/tile.h"
+
+namespace planet {
+
+/// A value read from a pyramid at a place.
+struct PyramidSample {
+  PixelLocation location;      ///< tile and pixel position (border included)
+  bool present = false;        ///< the pyramid has the tile
+  bool valid = false;          ///< some tap has data
+  /// Elevation: one value (data units). Imagery: R, G, B as 8-bit sRGB (or
+  /// linear) codes, interpolated in linear light when sRGB, and alpha 0..255.
+  std::vector<double> values;
+};
+
+/// Reads values out of a pyramid at many places, keeping the last few
+/// decoded tiles (nearby places share them). Not thread-safe: one per
+/// thread; the store must outlive it.
+class PyramidSampler {
+ public:
+  /// A sampler of `store`, keeping up to `cached_tiles` decoded tiles.
+  /// Throws InputError if the manifest's body or mapping is invalid.
+  explicit PyramidSampler(const TileStore& store, std::size_t cached_tiles = 16);
+  /// The value at geodetic (lat, lon) degrees and `level` (unset: the
+  /// maximum): bilinear between the four stored pixel centres around the
+  /// place, which lie within one tile thanks to its border (so the result
+  /// is continuous across tile and face edges), renormalised over taps with
+  /// data. Throws std::invalid_argument for a bad place or a level the
+  /// pyramid lacks, InputError for a tile that does not decode.
+  PyramidSample Sample(double lat, double lon, std::optional<int> level = std::nullopt);
+
+ private:
+  const TileStore& store_;
+  Body body_;
+  Mapping mapping_;
+  std::size_t capacity_;
+  // Most recently used first: (tile id, decoded tile or null when absent).
+  std::vector<std::pair<std::uint64_t, std::shared_ptr<const TileImage>>> cache_;
+};
+
+/// PyramidSampler(store).Sample(lat, lon, level), for one-off reads.
+PyramidSample SamplePyramid(const TileStore& store, double lat, double lon,
+                            std::optional<int> level = std::nullopt);
+
+}  // namespace planet
