@@ -49,10 +49,12 @@ TEST(CliMap, ForwardAndInverseMatchTheLibrary) {
   EXPECT_NEAR(v, -0.25, 1e-15);
 }
 
-TEST(CliMap, DefaultsToGnomonic) {
+TEST(CliMap, DefaultsToQsc) {
   const auto r = RunPlanetTile({"map"}, "0.25 0.5\n");
   EXPECT_EQ(r.status, 0);
-  EXPECT_EQ(r.out, "0.25 0.5\n");
+  const UV<double> a = Mapping(MappingMethod::kQsc).Forward(0.25, 0.5);
+  EXPECT_EQ(r.out, Format17(a.u, a.v));
+  EXPECT_EQ(RunPlanetTile({"map", "--method", "gnomonic"}, "0.25 0.5\n").out, "0.25 0.5\n");
 }
 
 TEST(CliMap, StopsAtABadLineWithoutAPartialLine) {

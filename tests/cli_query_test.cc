@@ -1,5 +1,8 @@
 // planet-tile query, run as a program: exit status, exact error text, JSON.
 #include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
 
 #include <nlohmann/json.hpp>
 #include <string>
@@ -59,23 +62,47 @@ TEST(CliQuery, BadInputIsAUsageError) {
                    "--border -1 is out of range 0..65536");
 }
 
+// A pyramid brings its own body, mapping and layout: naming others with it
+// is a usage error, not a silent override.
+TEST(CliQuery, APyramidsMappingCannotBeOverridden) {
+  const std::string dir = ::testing::TempDir() + "/query_override_" + std::to_string(getpid());
+  ASSERT_EQ(RunPlanetTile({"build", std::string(PLANET_DATA_DIR) + "/etopo5.tif", "-o", dir,
+                           "--max-level", "0", "--tile-size", "64", "--force"})
+                .status,
+            0);
+  for (const std::vector<std::string>& extra :
+       {std::vector<std::string>{"--method", "gnomonic"}, {"--body", "sphere"},
+        {"--tile-size", "128"}, {"--border", "2"}}) {
+    std::vector<std::string> args{"query", "--pyramid", dir, "--lat", "1", "--lon", "2"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const Result r = RunPlanetTile(args);
+    EXPECT_EQ(r.status, 2) << extra[0];
+    EXPECT_EQ(r.err.rfind("planet-tile: error: " + extra[0] + " excludes --pyramid", 0), 0u) << r.err;
+  }
+  const Result ok = RunPlanetTile({"query", "--pyramid", dir, "--lat", "1", "--lon", "2", "--json"});
+  ASSERT_EQ(ok.status, 0) << ok.err;
+  EXPECT_EQ(nlohmann::json::parse(ok.out)["method"], "qsc");
+  std::filesystem::remove_all(dir);
+}
+
 TEST(CliQuery, KnownPlaceAsJson) {
   const Result r =
       RunPlanetTile({"query", "--lat", "46.55", "--lon", "7.98", "--level", "12", "--json"});
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(r.err, "");
   const nlohmann::json j = nlohmann::json::parse(r.out);
-  // Gnomonic on WGS84 (the defaults): just north of face 0, on face 4.
-  EXPECT_EQ(j["key"], "4/12/2319/3982");
+  // qsc on WGS84 (the defaults, those of every pyramid): just north of
+  // face 0, on face 4.
+  EXPECT_EQ(j["key"], "4/12/2357/4025");
   EXPECT_EQ(j["face"], 4);
   EXPECT_EQ(j["level"], 12);
-  EXPECT_EQ(j["x"], 2319);
-  EXPECT_EQ(j["y"], 3982);
-  EXPECT_EQ(j["method"], "gnomonic");
+  EXPECT_EQ(j["x"], 2357);
+  EXPECT_EQ(j["y"], 4025);
+  EXPECT_EQ(j["method"], "qsc");
   EXPECT_EQ(j["body"], "wgs84");
   EXPECT_EQ(j["tile_size"], 256);
   EXPECT_EQ(j["border"], 1);
-  const TileKey t(4, 12, 2319, 3982);
+  const TileKey t(4, 12, 2357, 4025);
   EXPECT_EQ(j["id"].get<std::uint64_t>(), t.id());
   char hex[32];
   std::snprintf(hex, sizeof hex, "0x%016llx", static_cast<unsigned long long>(t.id()));
@@ -98,13 +125,15 @@ TEST(CliQuery, KnownPlaceAsJson) {
     EXPECT_NEAR(corners[i].lat, 46.55, 0.03);
     EXPECT_NEAR(corners[i].lon, 7.98, 0.03);
   }
-  EXPECT_NEAR(j["center"][0].get<double>(), 46.5456309019, 1e-9);
-  EXPECT_NEAR(j["center"][1].get<double>(), 7.9890719792, 1e-9);
-  EXPECT_NEAR(j["area_m2"].get<double>(), 3661984.518, 1e-2);
-  EXPECT_EQ(j["parent"], "4/11/1159/1991");
+  EXPECT_NEAR(j["center"][0].get<double>(), 46.5534944675, 1e-9);
+  EXPECT_NEAR(j["center"][1].get<double>(), 7.9841194371, 1e-9);
+  // qsc tiles are equal-area on the sphere; on WGS84 a level-12 tile is
+  // within 1% of the mean (510.07e12 m^2 / (6 * 4^12) = 5.067e6 m^2).
+  EXPECT_NEAR(j["area_m2"].get<double>(), 5060559.874, 1e-2);
+  EXPECT_EQ(j["parent"], "4/11/1178/2012");
   EXPECT_EQ(j["children"].size(), 4u);
-  EXPECT_EQ(j["neighbors"]["right"], "4/12/2320/3982");
-  EXPECT_EQ(j["neighbors"]["top_left"], "4/12/2318/3981");
+  EXPECT_EQ(j["neighbors"]["right"], "4/12/2358/4025");
+  EXPECT_EQ(j["neighbors"]["top_left"], "4/12/2356/4024");
 }
 
 TEST(CliQuery, TileAsJsonAndText) {
@@ -137,7 +166,7 @@ TEST(CliQuery, TileAsJsonAndText) {
   // Longitudes wrap: 7.98 + 360 k is the same place.
   const Result a = RunPlanetTile({"query", "--lat", "46.55", "--lon", "727.98", "--level", "12"});
   EXPECT_EQ(a.status, 0);
-  EXPECT_NE(a.out.find("key       4/12/2319/3982\n"), std::string::npos) << a.out;
+  EXPECT_NE(a.out.find("key       4/12/2357/4025\n"), std::string::npos) << a.out;
 }
 
 }  // namespace

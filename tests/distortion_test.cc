@@ -58,7 +58,7 @@ TEST(Distortion, GnomonicSolidAngleRatioMatchesClosedForm) {
     return F(x1, y1) - F(x0, y1) - F(x1, y0) + F(x0, y0);
   };
   const double expected = omega(grid / 2, grid / 2) / omega(0, 0);
-  const DistortionReport r = AnalyzeDistortion(Mapping(), grid);
+  const DistortionReport r = AnalyzeDistortion(Mapping(MappingMethod::kGnomonic), grid);
   EXPECT_NEAR(r.solid_angle_ratio, expected, 1e-6);
   // The whole face is a sixth of the sphere: D_A = 1 on average over area.
   EXPECT_GT(r.area.avg, 1);
@@ -69,7 +69,7 @@ TEST(Distortion, GnomonicPointValuesAreAnalytic) {
   // On a 2 x 2 lattice the pixel centres are (+-0.5, +-0.5). For the gnomonic
   // map the sphere's area element is (1 + u^2 + v^2)^(-3/2) and the indicatrix
   // axes ratio is sqrt(1 + u^2 + v^2) there (radial vs. tangential scale).
-  const DistortionReport r = AnalyzeDistortion(Mapping(), 2);
+  const DistortionReport r = AnalyzeDistortion(Mapping(MappingMethod::kGnomonic), 2);
   const double q = 1 + 0.25 + 0.25;
   const double pi = 3.14159265358979323846;
   EXPECT_NEAR(r.area.avg, std::pow(q, 1.5) * pi / 6, 1e-13);

@@ -66,16 +66,17 @@ TEST(Pyramid, ChoosesTheFirstLevelAsFineAsTheInput) {
   GeoReference geo;
   geo.lat_step = geo.lon_step = 1.0 / 12;  // ETOPO5: 1.454e-3 rad
   // Gnomonic: the largest pixel is at the face centre, 2 / (N 2^L) rad.
-  EXPECT_NEAR(MaxPixelAngle(Mapping(), 256, 0), 2.0 / 256, 1e-6);
-  EXPECT_EQ(ChooseMaxLevel(geo, Mapping(), 256), 3);  // 2/(256*8) = 9.8e-4 <= 1.45e-3 < 1.95e-3
-  EXPECT_EQ(ChooseMaxLevel(geo, Mapping(), 64), 5);
+  const Mapping gnomonic(MappingMethod::kGnomonic);
+  EXPECT_NEAR(MaxPixelAngle(gnomonic, 256, 0), 2.0 / 256, 1e-6);
+  EXPECT_EQ(ChooseMaxLevel(geo, gnomonic, 256), 3);  // 2/(256*8) = 9.8e-4 <= 1.45e-3 < 1.95e-3
+  EXPECT_EQ(ChooseMaxLevel(geo, gnomonic, 64), 5);
   geo.lat_step = geo.lon_step = 90;
-  EXPECT_EQ(ChooseMaxLevel(geo, Mapping(), 256), 0);
+  EXPECT_EQ(ChooseMaxLevel(geo, gnomonic, 256), 0);
   // QSC (equal area) evens pixels out: its largest lies between the side of
   // an average pixel (a face is 4 pi / 6 sr) and the gnomonic centre's.
   const double qsc = MaxPixelAngle(Mapping(MappingMethod::kQsc), 256, 2);
   EXPECT_GT(qsc, std::sqrt(4 * 3.14159265358979 / 6) / (256 * 4));
-  EXPECT_LT(qsc, MaxPixelAngle(Mapping(), 256, 2));
+  EXPECT_LT(qsc, MaxPixelAngle(gnomonic, 256, 2));
 }
 
 TEST(Pyramid, GlobalTileSetsAreCompleteAndRegionalOnesHaveAncestors) {

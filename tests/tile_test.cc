@@ -566,7 +566,7 @@ double GnomonicSolidAngle(double u0, double u1, double v0, double v1) {
 
 TEST(TileArea, MatchesClosedFormsOnTheSphere) {
   const Body unit = Body::Sphere(1);
-  const Mapping gnomonic, qsc(MappingMethod::kQsc);
+  const Mapping gnomonic(MappingMethod::kGnomonic), qsc(MappingMethod::kQsc);
   for (int level = 0; level <= 12; level += 3) {
     for (const TileKey& t : SampleTiles(level, 20, 40 + level)) {
       const TileUVBounds b = GetTileUVBounds(t);
@@ -582,7 +582,7 @@ TEST(TileArea, MatchesClosedFormsOnTheSphere) {
 
 TEST(TileArea, AgreesWithGeodesicPolygonOnWgs84) {
   const Body body;
-  const Mapping gnomonic;  // gnomonic tile edges are great circles in direction space
+  const Mapping gnomonic(MappingMethod::kGnomonic);  // gnomonic tile edges are great circles in direction space
   for (const TileKey& t : SampleTiles(6, 10, 77)) {
     // Densify the edges: close points make geodesics follow the curves.
     std::vector<LatLon> ring;
@@ -648,7 +648,7 @@ TEST(TileArea, ChildrenSumToParentAtDeepLevels) {
 
 TEST(TileGeometry, CornersAreInImageOrder) {
   const Body body;
-  const Mapping m;
+  const Mapping m(MappingMethod::kGnomonic);  // tile edges of face 0 along meridians
   // An equatorial tile of face 0: top-left is north-west.
   const auto c = TileCorners(body, m, TileKey(0, 3, 4, 3));
   EXPECT_GT(c[0].lat, c[3].lat);  // top above bottom

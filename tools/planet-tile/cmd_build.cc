@@ -32,7 +32,7 @@ struct BuildOptions {
   std::string data_type = "float32";
   double scale = 1, offset = 0;
   std::string tile_format = "auto";
-  std::string method = "qsc";
+  std::string method = kDefaultMappingName;
   std::optional<double> param;
   std::string body = "wgs84";
   std::string filter = "bilinear";
@@ -330,7 +330,6 @@ void AddBuildCommand(CLI::App& app, Runner& run) {
                   "Tile encoding: auto, png (imagery, int16), zstd, deflate or raw (float32)")
       ->capture_default_str();
   AddMappingOptions(*cmd, o->method, o->param);
-  cmd->get_option("--method")->default_str("qsc");
   AddBodyOption(*cmd, o->body);
   cmd->add_option("--filter", o->filter, "nearest, bilinear or bicubic")->capture_default_str();
   AddRasterInputOptions(*cmd, o->raster);

@@ -70,7 +70,7 @@ struct FacesOptions {
   std::string input;
   std::string output;
   int size = 1024;
-  std::string method = "qsc";
+  std::string method = kDefaultMappingName;
   std::optional<double> param;
   std::string filter = "bilinear";
   std::string body = "wgs84";
@@ -195,7 +195,6 @@ void AddFacesCommand(CLI::App& app, Runner& run) {
   cmd->add_option("-o,--output", o->output, "Output directory (face-0 .. face-5)")->required();
   cmd->add_option("--size", o->size, "Face size in pixels")->capture_default_str();
   AddMappingOptions(*cmd, o->method, o->param);
-  cmd->get_option("--method")->default_str("qsc");
   cmd->add_option("--filter", o->filter, "nearest, bilinear or bicubic")->capture_default_str();
   AddBodyOption(*cmd, o->body);
   AddRasterInputOptions(*cmd, o->raster);

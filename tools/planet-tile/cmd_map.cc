@@ -9,7 +9,7 @@ namespace planet::cli {
 namespace {
 
 struct MapOptions {
-  std::string method = "gnomonic";
+  std::string method = kDefaultMappingName;
   std::optional<double> param;
   bool inverse = false;
 };

@@ -17,7 +17,7 @@ namespace {
 struct QueryOptions {
   std::optional<std::string> lat, lon, level, tile;
   std::optional<std::string> pyramid;  // take body, mapping and layout from it
-  std::string method = "gnomonic";  // the library's default, Mapping()
+  std::string method = kDefaultMappingName;  // the library's default, Mapping()
   std::optional<double> param;
   std::string body = "wgs84";
   std::string tile_size = "256";
@@ -278,7 +278,13 @@ void AddQueryCommand(CLI::App& app, Runner& run) {
                   "from its manifest, --level defaults to its deepest, and the output adds the "
                   "tile's place in it (pyramid: format, present, path relative to a directory "
                   "pyramid, id, pixel including the border)")
-      ->type_name("PYRAMID");
+      ->type_name("PYRAMID")
+      // The pyramid's own: another could only be a mistake.
+      ->excludes(cmd->get_option("--method"))
+      ->excludes(cmd->get_option("--param"))
+      ->excludes(cmd->get_option("--body"))
+      ->excludes(cmd->get_option("--tile-size"))
+      ->excludes(cmd->get_option("--border"));
   cmd->add_flag("--json", opts->json,
                 "Print JSON: face, level, x, y, key, id (a number) and id_hex (a string, "
                 "exact in JavaScript), corners, center, area_m2, parent, children, "

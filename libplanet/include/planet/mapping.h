@@ -39,6 +39,13 @@ enum class MappingMethod : std::uint8_t {
   kTanh,        ///< 4.8 hyperbolic tangent sigmoid, parameter c.
 };
 
+/// The mapping every pyramid, command and default-constructed Mapping uses
+/// unless told otherwise: qsc, equal-area (each tile of a level covers the
+/// same area of the sphere), and PROJ's `qsc` projection.
+inline constexpr MappingMethod kDefaultMappingMethod = MappingMethod::kQsc;
+/// Its name, as MappingMethodInfo gives it and a manifest records it.
+inline constexpr const char kDefaultMappingName[] = "qsc";
+
 /// Static facts about one method.
 struct MappingMethodInfo {
   MappingMethod method;
@@ -74,8 +81,8 @@ struct UV {
 /// (but finite where the formula is).
 class Mapping {
  public:
-  /// The gnomonic (identity) mapping.
-  Mapping() : Mapping(MappingMethod::kGnomonic) {}
+  /// The default mapping, qsc (kDefaultMappingMethod).
+  Mapping() : Mapping(kDefaultMappingMethod) {}
 
   /// `method` with its default parameter.
   explicit Mapping(MappingMethod method);

@@ -195,7 +195,7 @@ struct ManifestInput {
 struct PyramidManifest {
   int format_version = kPyramidFormatVersion;  ///< docs/formats.md version
   std::string body = "wgs84";        ///< Body::ToString(), re-readable by Body::Parse
-  std::string mapping = "qsc";       ///< MappingMethodInfo::name
+  std::string mapping = kDefaultMappingName;  ///< MappingMethodInfo::name
   std::optional<double> mapping_param;  ///< the method's parameter c, if it has one
   TileFormat format;                 ///< layout, data type and encoding of every tile
   int min_level = 0, max_level = 0;  ///< levels present: min_level..max_level
