@@ -8,7 +8,7 @@
 #   bench/serve_cpu_per_request.sh PLANET_TILE [BENCH_DIR] [CONNECTIONS] [SECONDS]
 #   (defaults: /tmp/planet-serve-bench, 64, 8)
 set -euo pipefail
-tool=$1
+tool=$(readlink -f "$1")
 dir=${2:-/tmp/planet-serve-bench}
 c=${3:-64}
 secs=${4:-8}
