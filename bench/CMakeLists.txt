@@ -13,3 +13,7 @@ target_link_libraries(tile_bench PRIVATE ${S2_LIBRARY})
 # Two pyramids tile by tile (bench/mosaic.sh): identical tiles, largest difference, gaps.
 add_executable(pyramid_diff pyramid_diff.cc)
 target_link_libraries(pyramid_diff PRIVATE planet::planet planet_warnings)
+
+# A tile's points in space (tile_geometry.h) against the per-point chain.
+add_executable(tile_geometry_bench tile_geometry_bench.cc)
+target_link_libraries(tile_geometry_bench PRIVATE planet::planet planet_warnings benchmark::benchmark)

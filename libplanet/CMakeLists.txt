@@ -7,6 +7,7 @@ add_library(planet
   src/body.cc
   src/tile.cc
   src/tile_cover.cc
+  src/tile_geometry.cc
   src/resample.cc
   src/image_io.cc
   src/tile_codec.cc

@@ -189,6 +189,29 @@ Vec3 Body::DirectionToSurface(const Vec3& d) const {
   return {t * d.x, t * d.y, t * d.z};
 }
 
+Vec3 Body::GeodeticNormal(double lat, double lon) const {
+  // Exact at multiples of 90 degrees (the poles: (0, 0, +-1)).
+  const detail::SinCos p = detail::SinCosDegrees(lat);
+  const detail::SinCos l = detail::SinCosDegrees(WrapLongitude(lon));
+  return {p.cos * l.cos, p.cos * l.sin, p.sin};
+}
+
+Vec3 Body::SurfaceNormal(const Vec3& p) const {
+  const Vec3 n = {p.x / (a_ * a_), p.y / (a_ * a_), p.z / (b_ * b_)};
+  const double inv = 1.0 / std::sqrt(n.x * n.x + n.y * n.y + n.z * n.z);
+  return {n.x * inv, n.y * inv, n.z * inv};
+}
+
+Body::LocalFrame Body::EastNorthUp(double lat, double lon) const {
+  const detail::SinCos p = detail::SinCosDegrees(lat);
+  const detail::SinCos l = detail::SinCosDegrees(WrapLongitude(lon));
+  LocalFrame f;
+  f.east = {-l.sin, l.cos, 0};
+  f.north = {-p.sin * l.cos, -p.sin * l.sin, p.cos};
+  f.up = {p.cos * l.cos, p.cos * l.sin, p.sin};
+  return f;
+}
+
 double Body::GeodesicPolygonArea(std::span<const LatLon> vertices) const {
   GeographicLib::PolygonArea polygon(geodesy_->geodesic);
   for (const LatLon& v : vertices) polygon.AddPoint(v.lat, v.lon);

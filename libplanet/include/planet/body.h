@@ -111,6 +111,26 @@ class Body {
   /// non-zero length): the intersection of the ray from the centre.
   Vec3 DirectionToSurface(const Vec3& d) const;
 
+  /// The unit outward normal of the ellipsoid (ECEF axes) at geodetic
+  /// (lat, lon) degrees: (cos lat cos lon, cos lat sin lon, sin lat), the
+  /// direction along which heights are measured ("up"). Exact at the poles.
+  Vec3 GeodeticNormal(double lat, double lon) const;
+  /// The unit outward normal of the ellipsoid through the surface point
+  /// `p` (metres, ECEF): (x / a^2, y / a^2, z / b^2), normalised. For any
+  /// other point, the normal of the ellipsoid scaled through it (not the
+  /// normal at its foot: use EcefToGeodetic for that).
+  Vec3 SurfaceNormal(const Vec3& p) const;
+
+  /// A local right-handed frame at a place, unit vectors in ECEF axes:
+  /// east (towards +lon), north (towards +lat) and up (GeodeticNormal);
+  /// east x north = up. At a pole, where east is undefined, the limit along
+  /// the meridian `lon` is given.
+  struct LocalFrame {
+    Vec3 east, north, up;
+  };
+  /// The east-north-up frame at geodetic (lat, lon) degrees.
+  LocalFrame EastNorthUp(double lat, double lon) const;
+
   /// Area in m^2 of the geodesic polygon through `vertices` (geodetic
   /// degrees, in order, not repeating the first), GeographicLib::PolygonArea:
   /// accurate to round-off for |f| <= 0.01. Positive for either orientation
