@@ -270,7 +270,9 @@ TEST_F(PublishTest, LinksAndSpecialFilesInAServedPyramidAreNeverFollowed) {
 TEST_F(PublishTest, KeepAliveConnectionsLetGoOfLargeResponses) {
   const std::string p = Path("buffers");
   ASSERT_EQ(RunPlanetTile(Build({Path("global.tif")}, p, false)).status, 0);
-  ServerProcess server({p, "--port", "0", "--threads", "2"});
+  // A long idle timeout: the first connections wait while the others fetch
+  // their profiles (slow under the sanitizers).
+  ServerProcess server({p, "--port", "0", "--threads", "2", "--timeout", "300"});
   ASSERT_GT(server.port(), 0);
   constexpr int kConnections = 50;
   std::vector<std::unique_ptr<Client>> conns;

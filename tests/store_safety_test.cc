@@ -155,7 +155,7 @@ TEST_P(Publication, RepeatedPublicationsNeverLeaveThePathMissing) {
 
 INSTANTIATE_TEST_SUITE_P(BothStores, Publication,
                          ::testing::Values(StoreFormat::kDirectory, StoreFormat::kArchive),
-                         [](const auto& info) { return std::string(StoreFormatName(info.param)); });
+                         [](const auto& param) { return std::string(StoreFormatName(param.param)); });
 
 TEST(Integrity, TilesThatDisagreeWithTheIndexAreCorrupt) {
   const fs::path d = TempDir("integrity");
