@@ -254,24 +254,28 @@ TileBounds ComputeTileBounds(const Body& body, const Mapping& mapping, const Til
     mn[a] = std::numeric_limits<double>::infinity();
     mx[a] = -mn[a];
   }
+  // Every point the mesh can have: each lattice point at both ends of the
+  // height range, and the skirt below the lowest (edge points only).
+  auto each_point = [&](auto&& f) {
+    for (int j = 0; j < side; ++j) {
+      for (int i = 0; i < side; ++i) {
+        const std::size_t k = static_cast<std::size_t>(j) * side + i;
+        f(Add(surface[k], normal[k], lo));
+        f(Add(surface[k], normal[k], hi));
+        const bool edge = i == 0 || j == 0 || i == side - 1 || j == side - 1;
+        if (edge && o.skirt_depth > 0) f(Add(surface[k], normal[k], lo - o.skirt_depth));
+      }
+    }
+  };
   double farthest = 0;
-  auto take = [&](const Vec3& p) {
+  each_point([&](const Vec3& p) {
     for (int a = 0; a < 3; ++a) {
       const double d = Dot(p, axes[a]);
       mn[a] = std::min(mn[a], d);
       mx[a] = std::max(mx[a], d);
     }
     farthest = std::max(farthest, Dot(p, p));
-  };
-  for (int j = 0; j < side; ++j) {
-    for (int i = 0; i < side; ++i) {
-      const std::size_t k = static_cast<std::size_t>(j) * side + i;
-      take(Add(surface[k], normal[k], lo));
-      take(Add(surface[k], normal[k], hi));
-      const bool edge = i == 0 || j == 0 || i == side - 1 || j == side - 1;
-      if (edge && o.skirt_depth > 0) take(Add(surface[k], normal[k], lo - o.skirt_depth));
-    }
-  }
+  });
   // Rounding: the renderer's own evaluation of the same points may differ in
   // the last bits.
   const double slack = 1e-9 * std::sqrt(farthest);
@@ -285,19 +289,10 @@ TileBounds ComputeTileBounds(const Body& body, const Mapping& mapping, const Til
   }
   b.box.centre = centre;
   double r2 = 0;
-  auto reach = [&](const Vec3& p) {
+  each_point([&](const Vec3& p) {
     const Vec3 d = {p.x - centre.x, p.y - centre.y, p.z - centre.z};
     r2 = std::max(r2, Dot(d, d));
-  };
-  for (int j = 0; j < side; ++j) {
-    for (int i = 0; i < side; ++i) {
-      const std::size_t k = static_cast<std::size_t>(j) * side + i;
-      reach(Add(surface[k], normal[k], lo));
-      reach(Add(surface[k], normal[k], hi));
-      const bool edge = i == 0 || j == 0 || i == side - 1 || j == side - 1;
-      if (edge && o.skirt_depth > 0) reach(Add(surface[k], normal[k], lo - o.skirt_depth));
-    }
-  }
+  });
   b.sphere = {centre, std::sqrt(r2) + slack};
   return b;
 }
