@@ -9,10 +9,11 @@ include(${CMAKE_CURRENT_LIST_DIR}/PlanetOpenImageIO.cmake)
 
 # nlohmann_json: header-only, used inside the library (manifests) too.
 planet_find_package(nlohmann_json nlohmann-json3-dev 3 CONFIG)
+# Boost.Beast and Boost.Asio (header-only): the library's HTTP tile source
+# (tile_source.h) and `planet-tile serve`.
+planet_find_package(Boost libboost-dev 1.74)
 if(PLANET_BUILD_TOOLS OR PLANET_BUILD_TESTS)
   planet_find_package(CLI11 libcli11-dev CONFIG)
-  # Boost.Beast and Boost.Asio (header-only) for `planet-tile serve`.
-  planet_find_package(Boost libboost-dev 1.74)
 endif()
 if(PLANET_BUILD_TESTS)
   planet_find_package(GTest libgtest-dev CONFIG)
@@ -27,9 +28,8 @@ if(PLANET_BUILD_BENCH)
   endif()
 endif()
 if(PLANET_BUILD_VIEWER)
-  # samples/planet-view: GLM, the HTTP tile client (cpp-httplib is a compiled
-  # library: its .pc file's defines must be used), GLFW for the window (optional).
+  # samples/planet-view: GLM, GLFW for the window (optional). Its tiles come
+  # through the library's streamer (HTTP included).
   planet_find_package(glm libglm-dev CONFIG)
-  planet_find_pkgconfig(cpp_httplib cpp-httplib libcpp-httplib-dev)
   find_package(glfw3 3.3 CONFIG QUIET)
 endif()

@@ -25,6 +25,9 @@ add_library(planet
   src/mosaic.cc
   src/vertical.cc
   src/tile_cache.cc
+  src/tile_source.cc
+  src/tile_source_http.cc
+  src/tile_stream.cc
   src/oiio_loader.cc
   src/version.cc
 )
@@ -55,7 +58,8 @@ target_include_directories(planet PUBLIC
 target_compile_features(planet PUBLIC cxx_std_20)
 target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>
   PkgConfig::GeographicLib planet_geotiff Threads::Threads ${CMAKE_DL_LIBS}
-  PNG::PNG ZLIB::ZLIB PkgConfig::libdeflate zstd::libzstd_shared SQLite::SQLite3 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>)
+  PNG::PNG ZLIB::ZLIB PkgConfig::libdeflate zstd::libzstd_shared SQLite::SQLite3 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
+  $<BUILD_INTERFACE:Boost::headers>)
 
 # OpenImageIO lives in a module that the library loads on first use
 # (src/oiio_module.h: its 260 libraries cost every process 0.45 s at start).

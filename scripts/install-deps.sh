@@ -10,17 +10,17 @@ packages=(
   libgeotiff-dev libtiff-dev  # GeoTIFF georeferencing
   libpng-dev zlib1g-dev libdeflate-dev libzstd-dev libsqlite3-dev  # pyramid tiles and archives
   libcli11-dev nlohmann-json3-dev   # planet-tile CLI and JSON output
-  libboost-dev                # Boost.Beast/Asio: planet-tile serve
+  libboost-dev                # Boost.Beast/Asio: the library's HTTP tile source, planet-tile serve
   libgtest-dev libgmock-dev   # tests
   libbenchmark-dev libs2-dev  # benchmarks (S2 only as a comparison)
   clang libclang-rt-14-dev llvm  # sanitizer and libFuzzer build, readable reports (docs/reliability.md)
   wrk                         # the server soak test
   slurm-wlm munge             # tests: partitioned builds on a one-node Slurm cluster
   # planet-view, the renderer sample: OpenGL 4.5 through EGL (Mesa's llvmpipe
-  # without a GPU; libgl1-mesa-dri holds it and must be named), GLM, the
-  # HTTP tile client, and GLFW with Xvfb for the windowed mode and its test.
+  # without a GPU; libgl1-mesa-dri holds it and must be named), GLM, and
+  # GLFW with Xvfb for the windowed mode and its test.
   libegl-dev libopengl-dev libgl-dev libegl-mesa0 libgl1-mesa-dri libglm-dev
-  libcpp-httplib-dev libglfw3-dev xvfb xauth
+  libglfw3-dev xvfb xauth
 )
 missing=()
 for p in "${packages[@]}"; do

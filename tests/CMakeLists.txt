@@ -92,6 +92,8 @@ planet_test(tile_cache_test tile_cache_test.cc)
 target_link_libraries(tile_cache_test PRIVATE ZLIB::ZLIB)
 if(PLANET_BUILD_TOOLS)
   planet_test(server_test server_test.cc)
+  # The streamer and its sources (a live planet-tile serve among them).
+  planet_cli_test(tile_stream_test tile_stream_test.cc)
   planet_cli_test(cli_serve_test cli_serve_test.cc)
   planet_cli_test(cli_publish_test cli_publish_test.cc)
   target_link_libraries(cli_publish_test PRIVATE planet_geotiff)

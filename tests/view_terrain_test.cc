@@ -12,9 +12,8 @@
 #include "camera.h"
 #include "planet/pyramid.h"
 #include "terrain.h"
-#include "tile_loader.h"
 #include "tile_residency.h"
-#include "tile_source.h"
+#include "tile_upload.h"
 
 namespace planet::view {
 namespace {
@@ -251,62 +250,68 @@ TEST(TerrainTest, SkirtsReachTheLowestHeightAndBelowTheCoarsestChords) {
 
 // Tiles from memory: level-1 tiles of face 0 hold their x + 10 y (one pixel
 // missing in tile (0, 1, 1, 1)), (0, 1, 0, 1) is absent, (0, 1, 1, 0) is corrupt.
+class MemoryGeneration : public PyramidGeneration {
+ public:
+  explicit MemoryGeneration(PyramidManifest m) : PyramidGeneration(std::move(m), "0000beef") {}
+  std::optional<StoredBytes> Read(const TileKey& tile) const override {
+    if (tile == TileKey(0, 1, 0, 1)) return std::nullopt;
+    if (tile == TileKey(0, 1, 1, 0)) return StoredBytes{std::vector<std::uint8_t>(7, 0), 0};
+    const TileFormat& f = manifest().format;
+    std::vector<float> values(f.sample_count(), static_cast<float>(tile.x() + 10 * tile.y()));
+    if (tile == TileKey(0, 1, 1, 1)) values[5] = std::numeric_limits<float>::quiet_NaN();
+    return StoredBytes{EncodeElevationTile(f, values).bytes, 0};
+  }
+};
+
 class MemorySource : public TileSource {
  public:
   MemorySource() {
-    manifest_.format.layout = {64, 1};
-    manifest_.format.type = TileDataType::kFloat32;
-    manifest_.format.encoding = TileEncoding::kRaw;
+    PyramidManifest m;
+    m.format.layout = {64, 1};
+    m.format.type = TileDataType::kFloat32;
+    m.format.encoding = TileEncoding::kRaw;
+    generation_ = std::make_shared<MemoryGeneration>(m);
   }
-  const PyramidManifest& manifest() const override { return manifest_; }
-  std::optional<std::vector<std::uint8_t>> ReadBytes(const TileKey& tile) const override {
-    if (tile == TileKey(0, 1, 0, 1)) return std::nullopt;
-    if (tile == TileKey(0, 1, 1, 0)) return std::vector<std::uint8_t>(7, 0);
-    std::vector<float> values(manifest_.format.sample_count(), static_cast<float>(tile.x() + 10 * tile.y()));
-    if (tile == TileKey(0, 1, 1, 1)) values[5] = std::numeric_limits<float>::quiet_NaN();
-    return EncodeElevationTile(manifest_.format, values).bytes;
-  }
-  std::string name() const override { return "memory"; }
+  const std::string& name() const override { return name_; }
+  std::shared_ptr<const PyramidGeneration> current() const override { return generation_; }
+  bool Refresh() override { return false; }
 
  private:
-  PyramidManifest manifest_;
+  std::string name_ = "memory";
+  std::shared_ptr<const PyramidGeneration> generation_;
 };
 
-TEST(TileLoaderTest, LoadsDecodesAndReportsEachTileOnce) {
-  MemorySource source;
-  TileLoader loader(source, 2);
+// The viewer's tiles come through the library's streamer: what it uploads
+// for present, absent and corrupt tiles.
+TEST(TileUploadTest, StreamedTilesBecomeGpuTiles) {
+  TileStreamer streamer(std::make_shared<MemorySource>(), {.threads = 2});
   const std::vector<TileKey> keys = {TileKey(0, 1, 0, 0), TileKey(0, 1, 1, 0), TileKey(0, 1, 0, 1),
                                      TileKey(0, 1, 1, 1)};
-  loader.SetWanted(keys);
-  loader.SetWanted(keys);  // again: nothing twice
-  std::vector<LoadedTile> done;
-  while (done.size() < keys.size()) {
-    loader.WaitForFinished();
-    for (LoadedTile& t : loader.TakeFinished(10)) done.push_back(std::move(t));
-  }
-  loader.WaitForFinished();
-  EXPECT_TRUE(loader.TakeFinished(10).empty());
-  EXPECT_EQ(loader.pending(), 0u);
-  std::sort(done.begin(), done.end(), [](const auto& a, const auto& b) { return a.key < b.key; });
-  for (const LoadedTile& t : done) {
-    SCOPED_TRACE(t.key.ToString());
-    if (t.key == TileKey(0, 1, 0, 1)) {
-      EXPECT_FALSE(t.present);
-      EXPECT_TRUE(t.error.empty());
-    } else if (t.key == TileKey(0, 1, 1, 0)) {
-      EXPECT_FALSE(t.present);
-      EXPECT_NE(t.error.find("memory tile 0/1/1/0"), std::string::npos) << t.error;
+  std::vector<TileRequest> requests;
+  for (const TileKey& k : keys) requests.push_back(streamer.Request(k));
+  for (TileRequest& r : requests) {
+    SCOPED_TRACE(r.key().ToString());
+    const auto t = r.Wait();
+    if (r.key() == TileKey(0, 1, 0, 1)) {
+      ASSERT_TRUE(t);
+      EXPECT_FALSE(t->present);
+    } else if (r.key() == TileKey(0, 1, 1, 0)) {
+      EXPECT_FALSE(t);
+      EXPECT_EQ(r.status(), TileRequestStatus::kFailed);
+      EXPECT_NE(r.error().find("memory: tile 0/1/1/0 of version 0000beef"), std::string::npos) << r.error();
     } else {
-      ASSERT_TRUE(t.present) << t.error;
-      EXPECT_EQ(t.elevation.size(), 66u * 66u);
-      const float v = static_cast<float>(t.key.x() + 10 * t.key.y());
-      EXPECT_EQ(t.elevation[100], v);
+      ASSERT_TRUE(t && t->present) << r.error();
+      const GpuTile g = PrepareForGpu(*t);
+      EXPECT_EQ(g.elevation.size(), 66u * 66u);
+      const float v = static_cast<float>(r.key().x() + 10 * r.key().y());
+      EXPECT_EQ(g.elevation[100], v);
       // A missing value is drawn at height 0: the range takes it in.
-      EXPECT_EQ(t.range.min, t.key == TileKey(0, 1, 1, 1) ? 0.0f : v);
-      EXPECT_EQ(t.range.max, v);
+      EXPECT_EQ(g.range.min, r.key() == TileKey(0, 1, 1, 1) ? 0.0f : v);
+      EXPECT_EQ(g.range.max, v);
+      EXPECT_EQ(t->range.min, v);  // the streamer's own range: valid values only
     }
   }
-  const LoaderStats stats = loader.stats();
+  const TileStreamerStats stats = streamer.stats();
   EXPECT_EQ(stats.loaded, 2u);
   EXPECT_EQ(stats.absent, 1u);
   EXPECT_EQ(stats.failed, 1u);

@@ -2,11 +2,10 @@
 
 #include <cmath>
 #include <cstdio>
-#include <list>
-#include <mutex>
 #include <stdexcept>
-#include <unordered_map>
+#include <utility>
 
+#include "byte_lru.h"
 #include "pyramid_sample.h"
 
 namespace planet {
@@ -19,42 +18,26 @@ std::string StrongETag(std::string_view generation, std::size_t size, std::uint3
   return tag + text;
 }
 
-namespace {
-
-constexpr int kShardCount = 16;
-
-// Which shard holds a key: tile ids of one level differ in their low bits
-// only after the level's sentinel, so mix the bits before taking a shard.
-std::size_t ShardOf(std::uint64_t key) {
-  key ^= key >> 33;
-  key *= 0xff51afd7ed558ccdULL;
-  key ^= key >> 33;
-  return static_cast<std::size_t>(key % kShardCount);
-}
-
-}  // namespace
-
-// One cached thing: a tile's stored bytes or its decoded pixels (either may
-// be null: the tile is absent).
+// One cached thing: a tile's stored bytes or its decoded pixels (a null
+// value: the tile is absent).
 struct TileCache::Entry {
   std::shared_ptr<const StoredTile> stored;
   std::shared_ptr<const TileImage> image;
-  std::size_t charge = kEntryOverhead;
 };
 
-struct TileCache::Shard {
-  using Key = std::pair<std::uint64_t, bool>;  // (tile id, decoded)
-  struct KeyHash {
-    std::size_t operator()(const Key& k) const {
-      return std::hash<std::uint64_t>()(k.first) ^ (k.second ? 0x9e3779b97f4a7c15ULL : 0);
-    }
-  };
-  using Lru = std::list<std::pair<Key, std::shared_ptr<const Entry>>>;  // most recent first
+namespace {
 
-  std::mutex mutex;
-  Lru lru;
-  std::unordered_map<Key, Lru::iterator, KeyHash> index;
-  std::size_t bytes = 0;
+using CacheKey = std::pair<std::uint64_t, bool>;  // (tile id, decoded)
+struct CacheKeyHash {
+  std::size_t operator()(const CacheKey& k) const {
+    return std::hash<std::uint64_t>()(k.first) ^ (k.second ? 0x9e3779b97f4a7c15ULL : 0);
+  }
+};
+
+}  // namespace
+
+struct TileCache::Lru : internal::ByteLru<CacheKey, TileCache::Entry, CacheKeyHash> {
+  using ByteLru::ByteLru;
 };
 
 TileCache::TileCache(std::shared_ptr<const TileStore> store, std::size_t byte_budget)
@@ -62,77 +45,58 @@ TileCache::TileCache(std::shared_ptr<const TileStore> store, std::size_t byte_bu
                    : throw std::invalid_argument("TileCache needs a tile store, not null")),
       body_(store_->manifest().GetBody()),
       mapping_(store_->manifest().GetMapping()),
-      budget_(byte_budget),
-      shards_(std::make_unique<Shard[]>(kShardCount)) {}
+      lru_(std::make_unique<Lru>(byte_budget)) {}
 
 TileCache::~TileCache() = default;
 
-std::shared_ptr<const TileCache::Entry> TileCache::Lookup(std::uint64_t key, bool decoded) const {
-  Shard& shard = shards_[ShardOf(key)];
-  const Shard::Key k{key, decoded};
-  {
-    std::lock_guard<std::mutex> lock(shard.mutex);
-    auto it = shard.index.find(k);
-    if (it != shard.index.end()) {
-      shard.lru.splice(shard.lru.begin(), shard.lru, it->second);
-      hits_.fetch_add(1, std::memory_order_relaxed);
-      return it->second->second;
-    }
-  }
-  misses_.fetch_add(1, std::memory_order_relaxed);
-
-  // Read outside the lock: a slow store read must not block the shard.
-  auto entry = std::make_shared<Entry>();
-  const TileKey tile = TileKey::FromId(key);
-  if (decoded) {
-    // Decode from the cached bytes when they are there (the server often
-    // holds them), else straight from the store.
-    std::shared_ptr<const StoredTile> stored = Bytes(tile);
-    if (stored) {
-      auto image = std::make_shared<TileImage>(
-          DecodeTile(manifest().format, stored->bytes, "tile " + tile.ToString()));
-      entry->charge += image->values.size() * sizeof(float);
-      entry->image = std::move(image);
-    }
-  } else {
-    // The store checked the bytes against its index and gives their CRC-32.
-    std::optional<StoredBytes> bytes = store_->Read(tile);
-    if (bytes) {
-      auto stored = std::make_shared<StoredTile>();
-      stored->etag = StrongETag(store_->generation(), bytes->bytes.size(), bytes->crc32);
-      stored->bytes = std::move(bytes->bytes);
-      entry->charge += stored->bytes.size() + stored->etag.size();
-      entry->stored = std::move(stored);
-    }
-  }
-
-  const std::size_t shard_budget = budget_ / kShardCount;
-  if (entry->charge > shard_budget) return entry;  // too big to keep
-  std::lock_guard<std::mutex> lock(shard.mutex);
-  auto it = shard.index.find(k);
-  if (it != shard.index.end()) {  // another thread stored it meanwhile
-    shard.lru.splice(shard.lru.begin(), shard.lru, it->second);
-    return it->second->second;
-  }
-  shard.lru.emplace_front(k, entry);
-  shard.index.emplace(k, shard.lru.begin());
-  shard.bytes += entry->charge;
-  while (shard.bytes > shard_budget) {
-    const auto& victim = shard.lru.back();
-    shard.bytes -= victim.second->charge;
-    shard.index.erase(victim.first);
-    shard.lru.pop_back();
-    evictions_.fetch_add(1, std::memory_order_relaxed);
-  }
-  return entry;
-}
-
 std::shared_ptr<const StoredTile> TileCache::Bytes(const TileKey& tile) const {
-  return Lookup(tile.id(), false)->stored;
+  const std::shared_ptr<const Entry> entry =
+      lru_->GetOrLoad(CacheKey{tile.id(), false}, [&] {
+        // The store checked the bytes against its index and gives their CRC-32.
+        std::optional<StoredBytes> bytes = store_->Read(tile);
+        std::size_t charge = kEntryOverhead;
+        auto made = std::make_shared<Entry>();
+        if (bytes) {
+          auto stored = std::make_shared<StoredTile>();
+          stored->etag = StrongETag(store_->generation(), bytes->bytes.size(), bytes->crc32);
+          stored->bytes = std::move(bytes->bytes);
+          charge += stored->bytes.capacity() + stored->etag.capacity();
+          made->stored = std::move(stored);
+        }
+        return std::pair<std::shared_ptr<const Entry>, std::size_t>(std::move(made), charge);
+      });
+  return entry->stored;
 }
 
 std::shared_ptr<const TileImage> TileCache::Image(const TileKey& tile) const {
-  return Lookup(tile.id(), true)->image;
+  const std::shared_ptr<const Entry> entry =
+      lru_->GetOrLoad(CacheKey{tile.id(), true}, [&] {
+        // Decode from the cached bytes when they are there (the server often
+        // holds them: not counted as a lookup), else read the store without
+        // caching the bytes too.
+        std::shared_ptr<const StoredTile> stored;
+        std::optional<StoredBytes> read;
+        if (std::optional<std::shared_ptr<const Entry>> held =
+                lru_->Find(CacheKey{tile.id(), false}, /*count=*/false)) {
+          stored = *held ? (*held)->stored : nullptr;
+        } else {
+          read = store_->Read(tile);
+        }
+        const std::span<const std::uint8_t> bytes =
+            stored ? std::span<const std::uint8_t>(stored->bytes)
+                   : read ? std::span<const std::uint8_t>(read->bytes)
+                          : std::span<const std::uint8_t>();
+        std::size_t charge = kEntryOverhead;
+        auto made = std::make_shared<Entry>();
+        if (stored || read) {
+          auto image = std::make_shared<TileImage>(
+              DecodeTile(manifest().format, bytes, "tile " + tile.ToString()));
+          charge += image->values.capacity() * sizeof(float);
+          made->image = std::move(image);
+        }
+        return std::pair<std::shared_ptr<const Entry>, std::size_t>(std::move(made), charge);
+      });
+  return entry->image;
 }
 
 int TileCache::CheckLevel(std::optional<int> level) const {
@@ -200,16 +164,15 @@ std::vector<ProfilePoint> TileCache::Profile(const LatLon& from, const LatLon& t
 }
 
 TileCacheStats TileCache::stats() const {
+  const internal::ByteLruStats l = lru_->stats();
   TileCacheStats s;
-  s.hits = hits_.load(std::memory_order_relaxed);
-  s.misses = misses_.load(std::memory_order_relaxed);
-  s.evictions = evictions_.load(std::memory_order_relaxed);
-  s.budget = budget_;
-  for (int i = 0; i < kShardCount; ++i) {
-    std::lock_guard<std::mutex> lock(shards_[i].mutex);
-    s.entries += shards_[i].index.size();
-    s.bytes += shards_[i].bytes;
-  }
+  s.hits = l.hits;
+  s.joined = l.joins;
+  s.misses = l.misses;
+  s.evictions = l.evictions;
+  s.entries = l.entries;
+  s.bytes = l.bytes;
+  s.budget = l.budget;
   return s;
 }
 

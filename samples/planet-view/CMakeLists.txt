@@ -28,14 +28,13 @@ add_library(planet_view_core STATIC
   renderer.cc
   terrain.cc
   tile_residency.cc
-  tile_loader.cc
-  tile_source.cc
+  tile_upload.cc
   viewer.cc
   ${CMAKE_CURRENT_BINARY_DIR}/shader_sources.cc)
 target_include_directories(planet_view_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(planet_view_core
   PUBLIC planet::planet glm::glm OpenGL::OpenGL OpenGL::EGL Threads::Threads
-  PRIVATE planet_warnings PkgConfig::cpp_httplib nlohmann_json::nlohmann_json)
+  PRIVATE planet_warnings)
 
 add_executable(planet-view main.cc)
 target_link_libraries(planet-view PRIVATE planet_view_core planet_warnings CLI11::CLI11)

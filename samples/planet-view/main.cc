@@ -115,7 +115,7 @@ double Percentile(std::vector<double> v, double p) {
 std::uint64_t TilesLoaded(const Viewer& viewer) {
   std::uint64_t n = 0;
   for (const PyramidStream* s : {viewer.elevation(), viewer.imagery()}) {
-    if (s) n += s->loader->stats().loaded;
+    if (s) n += s->streamer->stats().loaded;
   }
   return n;
 }
@@ -157,7 +157,7 @@ void PrintFrame(int i, const FrameStats& s) {
 double LoaderBusySeconds(const Viewer& viewer) {
   double busy = 0;
   for (const PyramidStream* s : {viewer.elevation(), viewer.imagery()}) {
-    if (s) busy += s->loader->stats().busy_seconds;
+    if (s) busy += s->streamer->stats().read_seconds;
   }
   return busy;
 }
@@ -242,15 +242,15 @@ int Run(const Options& o) {
   vo.gpu_budget = static_cast<std::size_t>(o.gpu_mb) << 20;
 
   // The first pyramid is elevation, or imagery when it is the only one.
-  std::unique_ptr<TileSource> first = OpenTileSource(o.pyramid);
-  std::unique_ptr<TileSource> elevation, imagery;
-  if (first->manifest().kind == "imagery" && o.imagery.empty()) {
+  std::shared_ptr<TileSource> first = OpenTileSource(o.pyramid);
+  std::shared_ptr<TileSource> elevation, imagery;
+  if (first->current()->manifest().kind == "imagery" && o.imagery.empty()) {
     imagery = std::move(first);
   } else {
     elevation = std::move(first);
     if (!o.imagery.empty()) imagery = OpenTileSource(o.imagery);
   }
-  const Body body = (elevation ? *elevation : *imagery).manifest().GetBody();
+  const Body body = (elevation ? *elevation : *imagery).current()->manifest().GetBody();
   const CameraPose start = ParseCamera(o.camera, body);
   if (!o.sun.empty()) {
     const std::vector<double> s = ParseNumbers(o.sun, "--sun", 2, 2);

@@ -1,26 +1,30 @@
 // planet-view: one frame from start to end.
 //
-// A Viewer ties the pieces together: per pyramid a TileSource, a TileLoader
-// (background threads) and a TileResidency (the GPU pool's books), plus the
-// Terrain selection and the Renderer. A frame (RenderFrame) uploads tiles
-// that finished loading (up to a limit, evicting least recently used ones),
-// selects the tiles to draw, tells the loaders what it wants next, draws
-// and waits for the drawing to finish.
+// A Viewer ties the pieces together: per pyramid the library's TileStreamer
+// (planet/tile_stream.h: background reads from a directory, an archive or
+// `planet-tile serve`, one decoded-tile cache, generations) and a
+// TileResidency (the GPU pool's books), plus the Terrain selection and the
+// Renderer. A frame (RenderFrame) uploads tiles whose requests are done (up
+// to a limit, evicting least recently used ones), selects the tiles to draw,
+// requests what it wants next (most wanted first, cancelling the rest), draws
+// and waits for the drawing to finish. When a streamer moves to a new
+// generation of its pyramid, the pool is emptied and refilled from it, so a
+// frame never draws tiles of two generations.
 #pragma once
 
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "camera.h"
 #include "planet/body.h"
 #include "planet/mapping.h"
+#include "planet/tile_stream.h"
 #include "renderer.h"
 #include "terrain.h"
 #include "tile_residency.h"
-#include "tile_loader.h"
-#include "tile_source.h"
 
 namespace planet::view {
 
@@ -28,7 +32,12 @@ namespace planet::view {
 struct ViewerOptions {
   TerrainOptions terrain;      ///< its exaggeration and grid are the renderer's too
   RenderOptions render;
-  int loader_threads = 2;      ///< per pyramid
+  int loader_threads = 2;      ///< the streamer's threads, per pyramid
+  /// The streamer's cache of decoded tiles, per pyramid, bytes.
+  std::size_t cpu_cache_bytes = std::size_t(64) << 20;
+  /// How often each streamer looks for a new generation of its pyramid
+  /// (seconds, > 0); a new one replaces every drawn tile at once.
+  double refresh_interval_s = 1;
   /// GPU memory for the two texture pools together, bytes: both get the
   /// same number of layers (a drawn tile needs one of each), as many as fit.
   std::size_t gpu_budget = std::size_t(256) << 20;
@@ -48,12 +57,19 @@ struct FrameStats {
   TerrainStats terrain;
 };
 
-/// One pyramid's tile pipeline: source, loader, residency.
+/// One pyramid's tile pipeline: the library's streamer (source, threads,
+/// cache, generations), the requests in flight and the GPU pool's books.
 struct PyramidStream {
-  std::unique_ptr<TileSource> source;
-  std::unique_ptr<TileLoader> loader;
+  std::shared_ptr<TileSource> source;
+  std::unique_ptr<TileStreamer> streamer;
+  /// The generation whose tiles the pool holds (all of them from it).
+  std::string version;
+  int stored_size = 0;  ///< pixels per side of its tiles (the pool's layers)
+  /// Requests not yet taken, by tile id.
+  std::unordered_map<std::uint64_t, TileRequest> requests;
   std::unique_ptr<TileResidency> residency;
   std::vector<std::string> errors;  ///< tiles that could not be read or decoded
+  std::uint64_t generation_switches = 0;  ///< times the pool was emptied for a new generation
 };
 
 /// Renders frames of an elevation pyramid and/or an imagery pyramid (at least
@@ -63,7 +79,7 @@ class Viewer {
   /// Opens the streams, checks that both pyramids share body and mapping
   /// (std::invalid_argument otherwise, naming both) and loads the level-0
   /// tiles (pinned in the pools). Throws InputError when a source fails.
-  Viewer(std::unique_ptr<TileSource> elevation, std::unique_ptr<TileSource> imagery,
+  Viewer(std::shared_ptr<TileSource> elevation, std::shared_ptr<TileSource> imagery,
          const ViewerOptions& options);
 
   const Body& body() const { return body_; }
@@ -86,6 +102,13 @@ class Viewer {
  private:
   std::size_t Upload(PyramidStream& stream, bool imagery, std::size_t max_uploads,
                      std::size_t* dropped);
+  // Asks for `wanted` (most wanted first), cancelling what is no longer wanted.
+  void Want(PyramidStream& stream, const std::vector<TileKey>& wanted);
+  // Empties the pool for the streamer's generation and loads its level 0.
+  void StartGeneration(PyramidStream& stream);
+  // Blocks until some request of `stream` is done (none pending: at once).
+  static void WaitForOne(PyramidStream& stream);
+  int layers_ = 0;
   TerrainLayer Layer(const PyramidStream& stream) const;
 
   ViewerOptions options_;

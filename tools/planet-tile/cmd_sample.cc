@@ -45,7 +45,8 @@ std::string Format(const TileStore& store, double lat, double lon, const Pyramid
     j["pixel"] = nlohmann::json::array({s.location.px, s.location.py});
     j["present"] = s.present;
     if (imagery) {
-      j["rgba"] = s.valid ? nlohmann::json(s.values) : nlohmann::json();
+      j["rgba"] = s.valid ? nlohmann::json(std::vector<double>(s.values.begin(), s.values.end()))
+                         : nlohmann::json();
     } else {
       j["value"] = s.valid ? nlohmann::json(s.values[0]) : nlohmann::json();
     }

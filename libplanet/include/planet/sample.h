@@ -13,7 +13,10 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <initializer_list>
 #include <optional>
+#include <stdexcept>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -24,6 +27,55 @@
 
 namespace planet {
 
+/// The values of one sample: 1 (elevation) or 4 (imagery: R, G, B, alpha),
+/// held in place, so that reading a sample allocates nothing. A small
+/// container: size(), operator[], at(), begin()/end(), ==.
+class SampleValues {
+ public:
+  static constexpr std::size_t kCapacity = 4;
+  using value_type = double;
+  using const_iterator = const double*;
+  using iterator = double*;
+
+  SampleValues() = default;
+  /// The values `list` (at most kCapacity; throws std::length_error beyond).
+  SampleValues(std::initializer_list<double> list) {
+    if (list.size() > kCapacity) throw std::length_error("a sample holds at most 4 values");
+    for (double v : list) v_[n_++] = v;
+  }
+  /// `n` (<= kCapacity) copies of `value`.
+  void assign(std::size_t n, double value) {
+    if (n > kCapacity) throw std::length_error("a sample holds at most 4 values");
+    n_ = n;
+    for (std::size_t k = 0; k < n; ++k) v_[k] = value;
+  }
+  std::size_t size() const { return n_; }
+  bool empty() const { return n_ == 0; }
+  double operator[](std::size_t k) const { return v_[k]; }
+  double& operator[](std::size_t k) { return v_[k]; }
+  /// The k-th value; throws std::out_of_range for k >= size().
+  double at(std::size_t k) const {
+    if (k >= n_) throw std::out_of_range("sample value " + std::to_string(k) + " of " + std::to_string(n_));
+    return v_[k];
+  }
+  const double* begin() const { return v_; }
+  const double* end() const { return v_ + n_; }
+  double* begin() { return v_; }
+  double* end() { return v_ + n_; }
+  /// Equal sizes and equal values (NaN differs from everything, as double).
+  friend bool operator==(const SampleValues& a, const SampleValues& b) {
+    if (a.n_ != b.n_) return false;
+    for (std::size_t k = 0; k < a.n_; ++k) {
+      if (!(a.v_[k] == b.v_[k])) return false;
+    }
+    return true;
+  }
+
+ private:
+  double v_[kCapacity] = {0, 0, 0, 0};
+  std::size_t n_ = 0;
+};
+
 /// A value read from a pyramid at a place.
 struct PyramidSample {
   PixelLocation location;      ///< tile and pixel position (border included)
@@ -31,7 +83,7 @@ struct PyramidSample {
   bool valid = false;          ///< some tap has data
   /// Elevation: one value (data units). Imagery: R, G, B as 8-bit sRGB (or
   /// linear) codes, interpolated in linear light when sRGB, and alpha 0..255.
-  std::vector<double> values;
+  SampleValues values;
 };
 
 /// Reads values out of a pyramid at many places, keeping the last few

@@ -10,16 +10,17 @@
 //   auto bytes = cache.Bytes(planet::TileKey(2, 5, 10, 12));  // stored bytes
 //   planet::PyramidSample s = cache.Sample(46.55, 7.98);      // elevation
 //
-// Two kinds of entry share the budget: a tile's stored bytes (with a strong
-// ETag) and its decoded pixels. Absent tiles are remembered too (a few bytes
-// each), so repeated misses outside a regional pyramid's coverage cost no
-// store read. Entries are charged their payload plus a fixed overhead; the
-// cache evicts least-recently-used entries until the total is within the
-// budget. The cache is split into shards by tile id, each with its own lock,
-// so concurrent readers of different tiles rarely wait for each other.
+// Two kinds of entry share one budget: a tile's stored bytes (with a strong
+// ETag), for Bytes(), and its decoded pixels, for Image() and the samples.
+// Absent tiles are remembered too (kEntryOverhead bytes each), so repeated
+// misses outside a regional pyramid's coverage cost no store read. Entries
+// are charged their payload plus kEntryOverhead; after each insertion the
+// least recently used entries are dropped until the total is within the
+// budget (one budget for the whole cache). Threads that miss the same entry
+// at the same moment share one read. An engine that streams tiles in the
+// background uses TileStreamer (tile_stream.h), built on the same cache.
 #pragma once
 
-#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -54,11 +55,14 @@ std::string StrongETag(std::string_view generation, std::size_t size, std::uint3
 /// Counters of a TileCache, since it was made. A consistent snapshot of
 /// each counter, not of all of them together.
 struct TileCacheStats {
-  std::uint64_t hits = 0;       ///< lookups answered from the cache (absent tiles included)
-  std::uint64_t misses = 0;     ///< lookups that read the store
+  // Every Bytes() or Image() call (and each tile a sample reads) counts
+  // once, in exactly one of hits, joined and misses.
+  std::uint64_t hits = 0;       ///< answered from the cache (absent tiles included)
+  std::uint64_t joined = 0;     ///< waited for another thread's read of the same entry
+  std::uint64_t misses = 0;     ///< read the store (and decoded, for Image)
   std::uint64_t evictions = 0;  ///< entries dropped to stay within the budget
   std::size_t entries = 0;      ///< entries held now
-  std::size_t bytes = 0;        ///< bytes charged now (<= budget, but see TileCache)
+  std::size_t bytes = 0;        ///< bytes charged now (<= budget)
   std::size_t budget = 0;       ///< the byte budget
 };
 
@@ -73,16 +77,16 @@ struct ProfilePoint {
 ///
 /// Every method may be called from any number of threads at once. Returned
 /// pointers stay valid however long the caller keeps them, even after the
-/// entry is evicted (they share ownership). Two threads that miss the same
-/// tile at the same moment may both read it; one copy is kept.
+/// entry is evicted (they share ownership). Threads that miss the same tile
+/// at the same moment share one store read.
 class TileCache {
  public:
   /// Per-entry bookkeeping charged on top of the payload, bytes.
   static constexpr std::size_t kEntryOverhead = 128;
 
   /// A cache of `store` holding at most `byte_budget` bytes (payload plus
-  /// kEntryOverhead per entry). A single entry larger than its shard's part
-  /// of the budget (budget / shard count) is returned but not kept. Throws
+  /// kEntryOverhead per entry). A single entry larger than the budget is
+  /// returned but not kept. Throws
   /// InputError if the manifest's body or mapping is invalid, and
   /// std::invalid_argument for a null store.
   TileCache(std::shared_ptr<const TileStore> store, std::size_t byte_budget);
@@ -103,7 +107,9 @@ class TileCache {
   /// Throws InputError when the store cannot be read.
   std::shared_ptr<const StoredTile> Bytes(const TileKey& tile) const;
 
-  /// The decoded pixels of `tile` (DecodeTile); null when absent. Throws
+  /// The decoded pixels of `tile` (DecodeTile), decoded from the cached bytes
+  /// when Bytes() holds them, else read from the store (the bytes are then
+  /// not cached: only the pixels are); null when absent. Throws
   /// InputError when the store cannot be read or the bytes do not decode.
   std::shared_ptr<const TileImage> Image(const TileKey& tile) const;
 
@@ -132,17 +138,14 @@ class TileCache {
   TileCacheStats stats() const;
 
  private:
-  struct Shard;
   struct Entry;
-  std::shared_ptr<const Entry> Lookup(std::uint64_t key, bool decoded) const;
+  struct Lru;
   int CheckLevel(std::optional<int> level) const;
 
   std::shared_ptr<const TileStore> store_;
   Body body_;
   Mapping mapping_;
-  std::size_t budget_;
-  std::unique_ptr<Shard[]> shards_;
-  mutable std::atomic<std::uint64_t> hits_{0}, misses_{0}, evictions_{0};
+  std::unique_ptr<Lru> lru_;
 };
 
 }  // namespace planet
