@@ -15,6 +15,16 @@ endif()
 option(PLANET_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(PLANET_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(PLANET_BUILD_TOOLS "Build the planet-tile command line tool" ON)
+# Image files other than TIFF (JPEG, PNG, ... in; faces images out) go
+# through OpenImageIO in a module the library loads on first use. A
+# library-only build may leave it out: then such files are refused with a
+# message saying so, and GeoTIFF inputs and every read of pyramids work.
+option(PLANET_WITH_OPENIMAGEIO "Read and write JPEG, PNG and other image files (OpenImageIO)" ON)
+if(NOT PLANET_WITH_OPENIMAGEIO AND (PLANET_BUILD_TESTS OR PLANET_BUILD_BENCH OR PLANET_BUILD_VIEWER))
+  message(FATAL_ERROR "PLANET_WITH_OPENIMAGEIO=OFF is for builds of the library and planet-tile "
+          "only: the tests, benchmarks and planet-view need OpenImageIO (add "
+          "-DPLANET_BUILD_TESTS=OFF -DPLANET_BUILD_BENCH=OFF -DPLANET_BUILD_VIEWER=OFF)")
+endif()
 # Reliability builds (docs/reliability.md): sanitizers for every target of
 # the project, and the libFuzzer targets of fuzz/ (clang only).
 set(PLANET_SANITIZE "" CACHE STRING

@@ -17,3 +17,7 @@ target_link_libraries(pyramid_diff PRIVATE planet::planet planet_warnings)
 # A tile's points in space (tile_geometry.h) against the per-point chain.
 add_executable(tile_geometry_bench tile_geometry_bench.cc)
 target_link_libraries(tile_geometry_bench PRIVATE planet::planet planet_warnings benchmark::benchmark)
+
+# Point samples and streaming of a pyramid (tile_cache.h, tile_stream.h).
+add_executable(stream_bench stream_bench.cc)
+target_link_libraries(stream_bench PRIVATE planet::planet planet_warnings benchmark::benchmark)

@@ -5,7 +5,9 @@ include(${CMAKE_CURRENT_LIST_DIR}/PlanetFind.cmake)
 planet_find_package(PkgConfig pkg-config)
 planet_find_package(Threads libc6-dev)
 include(${CMAKE_CURRENT_LIST_DIR}/PlanetLinkDependencies.cmake)
-include(${CMAKE_CURRENT_LIST_DIR}/PlanetOpenImageIO.cmake)
+if(PLANET_WITH_OPENIMAGEIO)
+  include(${CMAKE_CURRENT_LIST_DIR}/PlanetOpenImageIO.cmake)
+endif()
 
 # nlohmann_json: header-only, used inside the library (manifests) too.
 planet_find_package(nlohmann_json nlohmann-json3-dev 3 CONFIG)

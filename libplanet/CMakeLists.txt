@@ -61,32 +61,37 @@ target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>
   PNG::PNG ZLIB::ZLIB PkgConfig::libdeflate zstd::libzstd_shared SQLite::SQLite3 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
   $<BUILD_INTERFACE:Boost::headers>)
 
-# OpenImageIO lives in a module that the library loads on first use
-# (src/oiio_module.h: its 260 libraries cost every process 0.45 s at start).
-# The interface version: a hash of the boundary's header and the version.
-add_library(planet_oiio MODULE src/oiio_module.cc)
-set_target_properties(planet_oiio PROPERTIES PREFIX "" OUTPUT_NAME planet_oiio
-  CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
-# OpenImageIO's headers switch fmt to header-only without exceptions: keep
-# them on, or a bad runtime format string aborts the process.
-target_compile_definitions(planet_oiio PRIVATE FMT_EXCEPTIONS=1)
-target_link_libraries(planet_oiio PRIVATE $<BUILD_INTERFACE:planet_warnings> OpenImageIO::OpenImageIO)
-file(SHA256 ${CMAKE_CURRENT_SOURCE_DIR}/src/oiio_module.h planet_oiio_header_hash)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS src/oiio_module.h)
-string(SHA256 planet_oiio_abi "${planet_oiio_header_hash} ${PROJECT_VERSION}")
-string(SUBSTRING "${planet_oiio_abi}" 0 15 planet_oiio_abi)
-set(planet_oiio_module_dir ${CMAKE_INSTALL_LIBDIR}/libplanet)
-file(RELATIVE_PATH planet_oiio_from_bindir ${CMAKE_INSTALL_FULL_BINDIR}
-     ${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_oiio.so)
-foreach(target planet planet_oiio)
-  target_compile_definitions(${target} PRIVATE PLANET_OIIO_ABI=0x${planet_oiio_abi}ULL)
-endforeach()
-target_compile_definitions(planet PRIVATE
-  "PLANET_OIIO_BUILD_PATH=\"$<TARGET_FILE:planet_oiio>\""
-  "PLANET_OIIO_INSTALL_PATH=\"${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_oiio.so\""
-  "PLANET_OIIO_FROM_BINDIR=\"${planet_oiio_from_bindir}\"")
-add_dependencies(planet planet_oiio)
-install(TARGETS planet_oiio LIBRARY DESTINATION ${planet_oiio_module_dir} COMPONENT runtime)
+if(PLANET_WITH_OPENIMAGEIO)
+  # OpenImageIO lives in a module that the library loads on first use
+  # (src/oiio_module.h: its 260 libraries cost every process 0.45 s at start).
+  # The interface version: a hash of the boundary's header and the version.
+  add_library(planet_oiio MODULE src/oiio_module.cc)
+  set_target_properties(planet_oiio PROPERTIES PREFIX "" OUTPUT_NAME planet_oiio
+    CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  # OpenImageIO's headers switch fmt to header-only without exceptions: keep
+  # them on, or a bad runtime format string aborts the process.
+  target_compile_definitions(planet_oiio PRIVATE FMT_EXCEPTIONS=1)
+  target_link_libraries(planet_oiio PRIVATE $<BUILD_INTERFACE:planet_warnings> OpenImageIO::OpenImageIO)
+  file(SHA256 ${CMAKE_CURRENT_SOURCE_DIR}/src/oiio_module.h planet_oiio_header_hash)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS src/oiio_module.h)
+  string(SHA256 planet_oiio_abi "${planet_oiio_header_hash} ${PROJECT_VERSION}")
+  string(SUBSTRING "${planet_oiio_abi}" 0 15 planet_oiio_abi)
+  set(planet_oiio_module_dir ${CMAKE_INSTALL_LIBDIR}/libplanet)
+  file(RELATIVE_PATH planet_oiio_from_bindir ${CMAKE_INSTALL_FULL_BINDIR}
+       ${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_oiio.so)
+  foreach(target planet planet_oiio)
+    target_compile_definitions(${target} PRIVATE PLANET_OIIO_ABI=0x${planet_oiio_abi}ULL)
+  endforeach()
+  target_compile_definitions(planet PRIVATE
+    "PLANET_OIIO_BUILD_PATH=\"$<TARGET_FILE:planet_oiio>\""
+    "PLANET_OIIO_INSTALL_PATH=\"${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_oiio.so\""
+    "PLANET_OIIO_FROM_BINDIR=\"${planet_oiio_from_bindir}\"")
+  add_dependencies(planet planet_oiio)
+  install(TARGETS planet_oiio LIBRARY DESTINATION ${planet_oiio_module_dir} COMPONENT runtime)
+else()
+  target_compile_definitions(planet PRIVATE PLANET_WITHOUT_OIIO=1 PLANET_OIIO_ABI=0ULL
+    "PLANET_OIIO_BUILD_PATH=\"\"" "PLANET_OIIO_INSTALL_PATH=\"\"" "PLANET_OIIO_FROM_BINDIR=\"\"")
+endif()
 
 # Install components, one Debian package each (docs/packaging.md): runtime
 # (the shared library and the module), dev (headers, the static library or

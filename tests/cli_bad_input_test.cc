@@ -183,14 +183,15 @@ TEST_F(CliBadInput, OnePixelRaster) {
 
 // OpenImageIO is loaded from libplanet's module on first use
 // (libplanet/src/oiio_module.h): without it, reading an image is one clear
-// error naming each place tried, and nothing is written.
+// error naming the input and each place tried, and nothing is written.
 TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
   const std::string text = Path("not_a_module.so");
   std::ofstream(text) << std::string(256, '#') << "\nnot a shared library\n";
   // A JPEG: only OpenImageIO reads it.
   const std::string input = std::string(PLANET_DATA_DIR) + "/marble_bluemarble.jpg";
   const std::string intro =
-      "planet-tile: error: cannot read or write images: libplanet's OpenImageIO module "
+      "planet-tile: error: '" + input + "': cannot read or write images: libplanet's "
+      "OpenImageIO module "
       "planet_oiio.so was not found (install libplanet, or set PLANET_OIIO_MODULE to its path); "
       "tried:\n  ";
   for (const auto& [place, why] :

@@ -45,11 +45,21 @@ void RenameIntoPlace(const std::string& tmp, const std::string& path) {
   }
 }
 
+// The OpenImageIO module, or std::runtime_error naming `path` when it is
+// missing or left out of this build.
+const detail::OiioApi& OiioFor(const std::string& path) {
+  try {
+    return detail::Oiio();
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("cannot write '" + path + "': " + e.what());
+  }
+}
+
 // Writes a whole image through OpenImageIO, to a temporary file renamed
 // into place.
 void WriteWithOiio(const std::string& path, const char* format, const detail::OiioWriteSpec& spec,
                    const void* data) {
-  const detail::OiioApi& oiio = detail::Oiio();
+  const detail::OiioApi& oiio = OiioFor(path);
   const std::string tmp = TempPathFor(path);
   std::string why;
   detail::OiioWriter* out = oiio.create(tmp.c_str(), format, &spec, &why);
@@ -297,7 +307,7 @@ ImageWriter::ImageWriter(const std::string& path, int width, int height, int cha
     spec.png_compression = 1;
     if (alpha) spec.alpha_channel = channels - 1;
     std::string why;
-    m.out = detail::Oiio().create(m.tmp.c_str(), "png", &spec, &why);
+    m.out = OiioFor(path).create(m.tmp.c_str(), "png", &spec, &why);
     if (!m.out) {
       std::remove(m.tmp.c_str());
       m.Fail(why.empty() ? "cannot create the file" : why);

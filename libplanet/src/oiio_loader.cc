@@ -44,6 +44,11 @@ std::vector<std::string> Candidates() {
 }
 
 const OiioApi* Load() {
+#ifdef PLANET_WITHOUT_OIIO
+  throw std::runtime_error(
+      "cannot read or write images other than TIFF: this libplanet was built without "
+      "OpenImageIO (PLANET_WITH_OPENIMAGEIO=OFF); GeoTIFF inputs and pyramids work");
+#endif
   std::string tried;
   for (const std::string& place : Candidates()) {
     std::string why;

@@ -73,13 +73,18 @@ PyramidSample SamplePyramid(const TileStore& store, double lat, double lon,
   return PyramidSampler(store, 1).Sample(lat, lon, level);
 }
 
-PyramidSample PyramidSampler::Sample(double lat, double lon, std::optional<int> level) {
-  const PyramidManifest& m = store_.manifest();
+int SampleLevel(const PyramidManifest& m, std::optional<int> level) {
   const int l = level.value_or(m.max_level);
   if (l < m.min_level || l > m.max_level) {
     throw std::invalid_argument("level " + std::to_string(l) + " is outside the pyramid's " +
                                 std::to_string(m.min_level) + ".." + std::to_string(m.max_level));
   }
+  return l;
+}
+
+PyramidSample PyramidSampler::Sample(double lat, double lon, std::optional<int> level) {
+  const PyramidManifest& m = store_.manifest();
+  const int l = SampleLevel(m, level);
   PyramidSample r;
   r.location = LocatePixel(body_, mapping_, lat, lon, l, m.format.layout);
   const std::uint64_t id = r.location.tile.id();

@@ -2,6 +2,8 @@
 // PyramidSampler and TileCache share.
 #pragma once
 
+#include <optional>
+
 #include "planet/sample.h"
 #include "planet/store.h"
 
@@ -13,6 +15,11 @@ namespace planet {
 /// four stored pixel centres around the place, renormalised over taps with
 /// data; imagery interpolated with premultiplied alpha, in linear light when
 /// sRGB.
+/// The level a sample reads: `level`, or the pyramid's deepest when unset.
+/// Throws std::invalid_argument for a level the pyramid described by `m`
+/// lacks.
+int SampleLevel(const PyramidManifest& m, std::optional<int> level);
+
 PyramidSample InterpolateSample(const PyramidManifest& m, const PixelLocation& location,
                                 const TileImage* tile);
 

@@ -710,7 +710,14 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   const std::shared_ptr<const MappedPixels> premapped = probe.mapped;
   impl.decoded = std::move(probe.decoded);
   if (!premapped && !impl.decoded) {
-    const detail::OiioApi& oiio = detail::Oiio();
+    // The module missing (or left out of this build) is this file's problem.
+    const detail::OiioApi& oiio = [&]() -> const detail::OiioApi& {
+      try {
+        return detail::Oiio();
+      } catch (const std::runtime_error& e) {
+        throw InputError(Quote(path) + ": " + e.what());
+      }
+    }();
     std::string why;
     impl.input.reset(oiio.open(path.c_str(), tiff_magic ? "tiff" : nullptr, &s, &why));
     if (!impl.input && tiff_magic) {

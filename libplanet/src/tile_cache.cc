@@ -99,15 +99,7 @@ std::shared_ptr<const TileImage> TileCache::Image(const TileKey& tile) const {
   return entry->image;
 }
 
-int TileCache::CheckLevel(std::optional<int> level) const {
-  const PyramidManifest& m = manifest();
-  const int l = level.value_or(m.max_level);
-  if (l < m.min_level || l > m.max_level) {
-    throw std::invalid_argument("level " + std::to_string(l) + " is outside the pyramid's " +
-                                std::to_string(m.min_level) + ".." + std::to_string(m.max_level));
-  }
-  return l;
-}
+int TileCache::CheckLevel(std::optional<int> level) const { return SampleLevel(manifest(), level); }
 
 PyramidSample TileCache::Sample(double lat, double lon, std::optional<int> level) const {
   const int l = CheckLevel(level);

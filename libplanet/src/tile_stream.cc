@@ -480,11 +480,7 @@ void TileStreamer::SampleMany(std::span<const LatLon> places, std::span<PyramidS
     g = core_->state;
   }
   const PyramidManifest& m = g->generation->manifest();
-  const int l = level.value_or(m.max_level);
-  if (l < m.min_level || l > m.max_level) {
-    throw std::invalid_argument("level " + std::to_string(l) + " is outside the pyramid's " +
-                                std::to_string(m.min_level) + ".." + std::to_string(m.max_level));
-  }
+  const int l = SampleLevel(m, level);
   for (std::size_t k = 0; k < places.size(); ++k) {
     out[k].location = LocatePixel(g->body, g->mapping, places[k].lat, places[k].lon, l,
                                   m.format.layout);
