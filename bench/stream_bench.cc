@@ -78,14 +78,17 @@ void BM_StreamerColdLevel(benchmark::State& state) {
 
 #endif
 
+// The same tiles read and decoded one after the other on this thread, and
+// kept (as a cache keeps them: their memory is new, as the streamer's is).
 void BM_ReadAndDecodeOneByOne(benchmark::State& state) {
   const auto store = planet::TileStore::Open(g_pyramid);
   const int level = store->manifest().max_level;
   const std::vector<std::uint64_t> ids = store->TileIds(level);
   for (auto _ : state) {
-    for (std::uint64_t id : ids) {
-      benchmark::DoNotOptimize(store->ReadTile(planet::TileKey::FromId(id))->values.data());
-    }
+    std::vector<planet::TileImage> kept;
+    kept.reserve(ids.size());
+    for (std::uint64_t id : ids) kept.push_back(*store->ReadTile(planet::TileKey::FromId(id)));
+    benchmark::DoNotOptimize(kept.data());
   }
   state.SetItemsProcessed(state.iterations() * ids.size());
 }

@@ -46,13 +46,11 @@ std::shared_ptr<const StreamedTile> Decode(const std::string& name, const TileKe
                           name + ": tile " + key.ToString() +
                               (g->version().empty() ? "" : " of version " + g->version()));
     if (t->image.channels == 1) {
-      float lo = std::numeric_limits<float>::infinity(), hi = -lo;
-      for (float v : t->image.values) {
-        if (v != v) continue;
-        lo = std::min(lo, v);
-        hi = std::max(hi, v);
-      }
-      if (lo <= hi) t->range = {lo, hi};
+      // The decoded values are what is stored: their range as float32 ones
+      // (ElevationTileRange's vector loop; NaN, NaN when none is valid).
+      TileFormat as_stored = m.format;
+      as_stored.type = TileDataType::kFloat32;
+      t->range = ElevationTileRange(as_stored, t->image.values);
     }
   }
   t->generation = std::move(g);

@@ -412,8 +412,9 @@ Response TileService::Health(const Generation& g) const {
                        {"total", s.store_errors},
                        {"last", last.empty() ? json(nullptr) : json(last)}};
   j["refresh_error"] = refresh_error.empty() ? json(nullptr) : json(refresh_error);
-  j["cache"] = {{"hits", c.hits},       {"misses", c.misses}, {"evictions", c.evictions},
-                {"entries", c.entries}, {"bytes", c.bytes},   {"budget", c.budget}};
+  j["cache"] = {{"hits", c.hits},       {"joined", c.joined}, {"misses", c.misses},
+                {"evictions", c.evictions}, {"entries", c.entries}, {"bytes", c.bytes},
+                {"budget", c.budget}};
   if (connections_) {
     const ConnectionStats cs = connections_();
     j["connections"] = {{"open", cs.open}, {"idle_buffer_bytes", cs.idle_buffer_bytes}};
