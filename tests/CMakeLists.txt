@@ -56,6 +56,11 @@ endforeach()
 add_test(NAME headers.no_compiler_specific_code
   COMMAND ${CMAKE_COMMAND} -DHEADERS=${PROJECT_SOURCE_DIR}/libplanet/include/planet
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_public_headers.cmake)
+# The library's messages name its options, not planet-tile's flags.
+add_test(NAME library.messages_name_no_cli_flags
+  COMMAND ${CMAKE_COMMAND} -DSOURCES=${PROJECT_SOURCE_DIR}/libplanet/src
+          -DHEADERS=${PROJECT_SOURCE_DIR}/libplanet/include/planet
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_library_messages.cmake)
 
 # The installed library as an engine uses it, static and shared, through
 # CMake and pkg-config, and the Debian packages (tests/package/).

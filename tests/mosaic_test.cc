@@ -215,7 +215,7 @@ TEST_F(MosaicTest, InputsMustBeOfOneKind) {
     FAIL();
   } catch (const InputError& e) {
     EXPECT_EQ(std::string(e.what()),
-              "converting heights to the ellipsoid datum needs a geoid grid (--geoid GRID.tif)");
+              "converting heights to the ellipsoid datum needs a geoid grid (MosaicOptions::geoid_path)");
   }
 }
 

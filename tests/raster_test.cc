@@ -85,14 +85,14 @@ TEST_F(RasterTest, ReadsEgm96NodataTag) {
 TEST_F(RasterTest, GlobalImageWithoutGeoreferencingNeedsAnExtent) {
   const std::string jpg = PLANET_DATA_DIR "/marble_bluemarble.jpg";
   EXPECT_EQ(OpenError(jpg), "'" + jpg +
-                                "' has no georeferencing: add --extent W,S,E,N (degrees), or "
-                                "--global if it covers the whole planet");
+                                "' has no georeferencing: add RasterOpenOptions::extent (W, S, E, N "
+                                "degrees; -180, -90, 180, 90 if it covers the whole planet)");
   RasterOpenOptions o;
   o.extent = Extent{};
   auto r = RasterSource::Open(jpg, o);
   EXPECT_EQ(r->spec().channels, 3);
   EXPECT_TRUE(r->spec().srgb);
-  EXPECT_EQ(r->spec().geo.crs, "--extent");
+  EXPECT_EQ(r->spec().geo.crs, "RasterOpenOptions::extent");
   EXPECT_DOUBLE_EQ(r->spec().geo.lon_step, 360.0 / 2700);
   // Decoded to linear light in [0, 1].
   const std::vector<float> p = r->PixelValues(1350, 675);
@@ -366,8 +366,8 @@ TEST_F(RasterTest, RefusesBadInputWithOneClearMessage) {
   WriteTestTiff(Path("plain.tif"), plain);
   EXPECT_EQ(OpenError(Path("plain.tif")),
             "'" + Path("plain.tif") +
-                "' has no georeferencing: add --extent W,S,E,N (degrees), or --global if it "
-                "covers the whole planet");
+                "' has no georeferencing: add RasterOpenOptions::extent (W, S, E, N degrees; "
+                "-180, -90, 180, 90 if it covers the whole planet)");
 
   TestTiff int32 = Small();
   int32.sample_format = SAMPLEFORMAT_INT;

@@ -82,7 +82,7 @@ std::unique_ptr<RasterMosaic> RasterMosaic::Open(const std::vector<MosaicInput>&
     if (options.geoid_path.empty()) {
       throw InputError(std::string("converting heights to the ") +
                        VerticalDatumName(options.output_vertical) +
-                       " datum needs a geoid grid (--geoid GRID.tif)");
+                       " datum needs a geoid grid (MosaicOptions::geoid_path)");
     }
     m->geoid_ = GeoidGrid::Open(options.geoid_path);
   }

@@ -541,40 +541,40 @@ TileFormat PyramidBuildOptions::tile_format() const {
 void PyramidBuildOptions::Validate() const {
   const int n = layout.tile_size;
   if (n < 64 || n > 1024 || (n & (n - 1)) != 0) {
-    throw std::invalid_argument("--tile-size must be a power of two in [64, 1024], got " +
+    throw std::invalid_argument("PyramidBuildOptions::layout.tile_size must be a power of two in [64, 1024], got " +
                                 std::to_string(n));
   }
   if (layout.border < 1 || layout.border > 4) {
-    throw std::invalid_argument("--border must lie in [1, 4], got " +
+    throw std::invalid_argument("PyramidBuildOptions::layout.border must lie in [1, 4], got " +
                                 std::to_string(layout.border));
   }
   if (max_level && (*max_level < 0 || *max_level > 20)) {
-    throw std::invalid_argument("--max-level must lie in [0, 20], got " +
+    throw std::invalid_argument("PyramidBuildOptions::max_level must lie in [0, 20], got " +
                                 std::to_string(*max_level));
   }
   if (imagery && elevation_type != TileDataType::kFloat32) {
-    throw std::invalid_argument("--data-type applies to elevation only (imagery is rgba8)");
+    throw std::invalid_argument("PyramidBuildOptions::elevation_type applies to elevation only (imagery is rgba8)");
   }
   const TileFormat f = tile_format();
   if (f.type == TileDataType::kInt16 && !(scale > 0 && std::isfinite(scale))) {
-    throw std::invalid_argument("--scale must be a positive number");
+    throw std::invalid_argument("PyramidBuildOptions::scale must be a positive number");
   }
   if (!f.valid()) {
-    throw std::invalid_argument(std::string("--tile-format ") + TileEncodingName(encoding) +
+    throw std::invalid_argument(std::string("PyramidBuildOptions::encoding ") + TileEncodingName(encoding) +
                                 " cannot hold " + TileDataTypeName(f.type) +
                                 " tiles (rgba8 and int16: png; float32: zstd, deflate or raw)");
   }
-  if (threads < 0) throw std::invalid_argument("-j must be at least 1 (0: all cores)");
-  if (force && resume) throw std::invalid_argument("give --force or --resume, not both");
+  if (threads < 0) throw std::invalid_argument("PyramidBuildOptions::threads must be at least 1 (0: all cores)");
+  if (force && resume) throw std::invalid_argument("give PyramidBuildOptions::force or PyramidBuildOptions::resume, not both");
   if (output.empty()) throw std::invalid_argument("no output path");
   if (partition) {
     if (partition->count < 1 || partition->count > PyramidPartition::kMaxPartitions) {
-      throw std::invalid_argument("--partition: the count must lie in [1, " +
+      throw std::invalid_argument("PyramidBuildOptions::partition: the count must lie in [1, " +
                                   std::to_string(PyramidPartition::kMaxPartitions) + "], got " +
                                   std::to_string(partition->count));
     }
     if (partition->index < 1 || partition->index > partition->count) {
-      throw std::invalid_argument("--partition: the index must lie in [1, " +
+      throw std::invalid_argument("PyramidBuildOptions::partition: the index must lie in [1, " +
                                   std::to_string(partition->count) + "], got " +
                                   std::to_string(partition->index));
     }
@@ -595,7 +595,7 @@ BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapp
   const RasterSpec& spec = source.spec();
   if (!o.imagery && spec.channels != 1) {
     throw InputError("'" + spec.path + "' has " + std::to_string(spec.channels) +
-                     " channels; elevation needs one (use --kind imagery for colour)");
+                     " channels; elevation needs one (use PyramidBuildOptions::imagery for colour)");
   }
   if (o.imagery && !spec.imagery) {
     throw InputError("'" + spec.path + "' is not 8-bit imagery");
@@ -1116,20 +1116,21 @@ BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping
   if (final_exists && !o.force) {
     if (!o.resume) {
       throw std::invalid_argument("output '" + o.output +
-                                  "' exists: choose another output, or add --force to replace "
-                                  "it or --resume to finish it");
+                                  "' exists: choose another output, or add "
+                                  "PyramidBuildOptions::force to replace it or "
+                                  "PyramidBuildOptions::resume to finish it");
     }
     if (!staging_exists) {
       std::unique_ptr<TileStore> existing;
       try {
         existing = TileStore::Open(o.output);
       } catch (const InputError& e) {
-        throw std::invalid_argument("--resume: '" + o.output + "' exists but is not a pyramid (" +
+        throw std::invalid_argument("PyramidBuildOptions::resume: '" + o.output + "' exists but is not a pyramid (" +
                                     e.what() + ")");
       }
       if (nlohmann::json::parse(existing->manifest().build_options) !=
           nlohmann::json::parse(m.build_options)) {
-        throw std::invalid_argument("--resume: '" + o.output +
+        throw std::invalid_argument("PyramidBuildOptions::resume: '" + o.output +
                                     "' was built from another input or with other options");
       }
       // A build killed between its final rename and removing build.json.
@@ -1151,9 +1152,9 @@ BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping
       }
     }
     if (!only_temporaries) {
-      throw std::invalid_argument("--resume: '" + staging.string() +
+      throw std::invalid_argument("PyramidBuildOptions::resume: '" + staging.string() +
                                   "' holds no build.json, so it cannot be matched to this "
-                                  "build (use --force to start over)");
+                                  "build (use PyramidBuildOptions::force to start over)");
     }
     fs::remove_all(staging);
   } else if (staging_exists) {
@@ -1166,16 +1167,17 @@ BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping
         same = false;
       }
       if (!same) {
-        throw std::invalid_argument("--resume: the interrupted build in '" + staging.string() +
-                                    "' used another input or other options (use --force to "
-                                    "start over)");
+        throw std::invalid_argument("PyramidBuildOptions::resume: the interrupted build in '" + staging.string() +
+                                    "' used another input or other options (use "
+                                    "PyramidBuildOptions::force to start over)");
       }
     } else if (o.force) {
       fs::remove_all(staging);
     } else {
       throw std::invalid_argument("an interrupted build of '" + o.output + "' is in '" +
                                   staging.string() +
-                                  "': add --resume to finish it or --force to start over");
+                                  "': add PyramidBuildOptions::resume to finish it or "
+                                  "PyramidBuildOptions::force to start over");
     }
   }
   if (o.force) fs::remove_all(PartitionsPath(o.output));

@@ -367,7 +367,7 @@ std::string ListOfPartitions(const std::vector<int>& which) {
 
 PyramidPartition ParsePartition(std::string_view text) {
   const auto bad = [&](const std::string& why) {
-    return std::invalid_argument("--partition '" + std::string(text) + "': " + why);
+    return std::invalid_argument("partition '" + std::string(text) + "': " + why);
   };
   const auto slash = text.find('/');
   if (slash == std::string_view::npos) throw bad("expected I/N, e.g. 2/8");
@@ -488,8 +488,8 @@ BuildResult BuildPartition(const RasterSource* source, const Body& body, const M
   const fs::path dir = PartitionDir(o.output, part.index, part.count);
   if (fs::exists(fs::symlink_status(o.output)) && !o.force) {
     throw std::invalid_argument("output '" + o.output +
-                                "' exists: add --force to build partitions whose merge replaces "
-                                "it, or choose another output");
+                                "' exists: add PyramidBuildOptions::force to build partitions whose "
+                                "merge replaces it, or choose another output");
   }
   fs::create_directories(staging);
   fs::create_directories(dir);
@@ -588,7 +588,7 @@ BuildResult BuildPartition(const RasterSource* source, const Body& body, const M
 BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
   const auto start = Clock::now();
   if (o.output.empty()) throw std::invalid_argument("no output path");
-  if (o.threads < 0) throw std::invalid_argument("-j must be at least 1 (0: all cores)");
+  if (o.threads < 0) throw std::invalid_argument("PyramidMergeOptions::threads must be at least 1 (0: all cores)");
   BuildResult result;
   const fs::path final_path(o.output), staging(StagingPath(o.output));
   const PartitionedBuildStatus status = ReadPartitionedBuildStatus(o.output);
@@ -601,7 +601,7 @@ BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
     }
     throw std::invalid_argument("no partitions of '" + o.output + "' in '" +
                                 PartitionsPath(o.output) +
-                                "': run planet-tile build ... --partition I/N for I = 1..N first");
+                                "': build them first (PyramidBuildOptions::partition I/N for I = 1..N)");
   }
   const PartitionSetStatus* set = nullptr;
   if (o.partitions) {
@@ -616,7 +616,7 @@ BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
     std::string counts;
     for (const auto& s : status.sets) counts += (counts.empty() ? "" : ", ") + std::to_string(s.count);
     throw std::invalid_argument("partitions of '" + o.output + "' were run with " + counts +
-                                " partitions: say which to merge (--partitions N)");
+                                " partitions: say which to merge (PyramidMergeOptions::partitions N)");
   } else {
     set = &status.sets.front();
   }
@@ -629,7 +629,7 @@ BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
     throw std::invalid_argument(
         std::to_string(missing.size()) + " of " + std::to_string(count) + " partitions of '" +
         o.output + "' are not done (" + ListOfPartitions(missing) +
-        "): run them (again) with --partition I/" + std::to_string(count) + ", then merge");
+        "): run them (again) with PyramidBuildOptions::partition I/" + std::to_string(count) + ", then merge");
   }
   std::vector<DoneMarker> markers;
   for (int i = 1; i <= count; ++i) {
@@ -671,7 +671,8 @@ BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
   }
   if (status.finished && !o.force) {
     throw std::invalid_argument("output '" + o.output +
-                                "' exists: add --force to replace it with the merged pyramid");
+                                "' exists: add PyramidMergeOptions::force to replace it with the merged "
+                                "pyramid");
   }
   fs::create_directories(staging);
   CheckStagedOptions(staging, m.build_options, o.output);

@@ -781,7 +781,7 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   }
   if (options.extent) {
     if (georeferenced && impl.warn) {
-      impl.warn("--extent overrides the georeferencing of " + Quote(path) + " (" + spec.geo.crs + ")");
+      impl.warn("RasterOpenOptions::extent overrides the georeferencing of " + Quote(path) + " (" + spec.geo.crs + ")");
     }
     const Extent& e = *options.extent;
     spec.geo = GeoReference{};
@@ -789,11 +789,11 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
     spec.geo.north = e.north;
     spec.geo.lon_step = (e.east - e.west) / spec.width;
     spec.geo.lat_step = (e.north - e.south) / spec.height;
-    spec.geo.crs = "--extent";
+    spec.geo.crs = "RasterOpenOptions::extent";
   } else if (!georeferenced) {
     throw InputError(Quote(path) +
-                     " has no georeferencing: add --extent W,S,E,N (degrees), or --global "
-                     "if it covers the whole planet");
+                     " has no georeferencing: add RasterOpenOptions::extent (W, S, E, N degrees; "
+                     "-180, -90, 180, 90 if it covers the whole planet)");
   }
   if (options.imagery && *options.imagery && spec.type != SampleType::kUInt8) {
     throw InputError(Quote(path) + ": only uint8 samples can be imagery, this file has " +

@@ -7,6 +7,41 @@
 
 namespace planet::cli {
 
+std::string InCliTerms(std::string message) {
+  // Longer phrases first: a phrase's words may hold a shorter one.
+  static const std::pair<std::string_view, std::string_view> kTerms[] = {
+      {"RasterOpenOptions::extent (W, S, E, N degrees; -180, -90, 180, 90 if it covers the whole "
+       "planet)",
+       "--extent W,S,E,N (degrees), or --global if it covers the whole planet"},
+      {"RasterOpenOptions::extent", "--extent"},
+      {"MosaicOptions::geoid_path", "--geoid GRID.tif"},
+      {"PyramidBuildOptions::layout.tile_size", "--tile-size"},
+      {"PyramidBuildOptions::layout.border", "--border"},
+      {"PyramidBuildOptions::max_level", "--max-level"},
+      {"PyramidBuildOptions::elevation_type", "--data-type"},
+      {"PyramidBuildOptions::encoding", "--tile-format"},
+      {"PyramidBuildOptions::scale", "--scale"},
+      {"PyramidBuildOptions::threads", "-j"},
+      {"PyramidBuildOptions::force", "--force"},
+      {"PyramidBuildOptions::resume", "--resume"},
+      {"PyramidBuildOptions::partition", "--partition"},
+      {"PyramidBuildOptions::imagery", "--kind imagery"},
+      {"PyramidMergeOptions::partitions", "--partitions"},
+      {"PyramidMergeOptions::force", "--force"},
+      {"PyramidMergeOptions::threads", "-j"},
+  };
+  for (const auto& [library, cli] : kTerms) {
+    for (std::size_t at = message.find(library); at != std::string::npos;
+         at = message.find(library, at + cli.size())) {
+      message.replace(at, library.size(), cli);
+    }
+  }
+  // ParsePartition's messages start with the text it was given.
+  if (message.rfind("partition '", 0) == 0) message.insert(0, "--");
+  return message;
+}
+
+
 void AddMappingOptions(CLI::App& cmd, std::string& method, std::optional<double>& param) {
   std::string names;
   for (const auto& info : AllMappingMethods()) {
@@ -74,7 +109,9 @@ RasterOpenOptions MakeRasterOpenOptions(const RasterInputOptions& o) {
   } else if (o.kind != "auto") {
     throw UsageError("--kind must be auto, elevation or imagery, got '" + o.kind + "'");
   }
-  ro.warn = [](const std::string& w) { std::fprintf(stderr, "planet-tile: warning: %s\n", w.c_str()); };
+  ro.warn = [](const std::string& w) {
+    std::fprintf(stderr, "planet-tile: warning: %s\n", InCliTerms(w).c_str());
+  };
   ro.linear_light = !o.no_linear_light;
   return ro;
 }

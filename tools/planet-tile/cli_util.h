@@ -76,6 +76,11 @@ RasterOpenOptions MakeRasterOpenOptions(const RasterInputOptions& options);
 std::vector<std::string> CollectInputs(const std::vector<std::string>& paths,
                                        const std::string& list);
 
+/// `message` (a library error or warning, which names options by their
+/// library names: "PyramidBuildOptions::force") in the command line's terms
+/// ("--force"). Text that names no option is returned as it is.
+std::string InCliTerms(std::string message);
+
 /// Opens `path` as the options say. UsageError for inconsistent options;
 /// InputError (exit 1) for a bad file. Warnings go to stderr.
 OpenedRaster OpenRasterInput(const std::string& path, const RasterInputOptions& options);

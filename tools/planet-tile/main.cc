@@ -55,10 +55,11 @@ int main(int argc, char** argv) {
   try {
     return run();
   } catch (const planet::cli::UsageError& e) {
-    std::fprintf(stderr, "planet-tile: error: %s\n", e.what());
+    // Often a library error rethrown as a usage error: in the flags' terms.
+    std::fprintf(stderr, "planet-tile: error: %s\n", planet::cli::InCliTerms(e.what()).c_str());
     return 2;
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "planet-tile: error: %s\n", e.what());
+    std::fprintf(stderr, "planet-tile: error: %s\n", planet::cli::InCliTerms(e.what()).c_str());
     return 1;
   }
 }

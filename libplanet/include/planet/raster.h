@@ -50,7 +50,7 @@ struct GeoReference {
   double lon_step = 1;     ///< degrees of longitude per column, > 0
   double lat_step = 1;     ///< degrees of latitude per row (rows run south), > 0
   bool pixel_is_point = false;  ///< the file declared PixelIsPoint (informational)
-  std::string crs;         ///< e.g. "EPSG:4326", "user-defined geographic", "--extent"
+  std::string crs;         ///< e.g. "EPSG:4326", "user-defined geographic", "RasterOpenOptions::extent"
   /// Semi-axes (metres) of the CRS's ellipsoid where the file names one
   /// (0 when unknown); the body of the build defines the geometry, this is
   /// only compared with it to warn.
