@@ -16,6 +16,7 @@ add_library(planet
   src/store_archive.cc
   src/manifest.cc
   src/tile_index.cc
+  src/atomic_file.cc
   src/beneath.cc
   src/publish.cc
   src/pyramid.cc

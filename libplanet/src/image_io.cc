@@ -1,6 +1,5 @@
 #include "planet/image_io.h"
 
-
 #include <tiffio.h>
 #include <unistd.h>
 
@@ -14,6 +13,7 @@
 #include <stdexcept>
 #include <utility>
 
+#include "atomic_file.h"
 #include "oiio_module.h"
 #include "srgb.h"
 
@@ -33,18 +33,6 @@ const std::array<float, 255>& SrgbDecisionLevels() {
   return levels;
 }
 
-std::string TempPathFor(const std::string& path) {
-  return path + ".tmp-" + std::to_string(getpid());
-}
-
-void RenameIntoPlace(const std::string& tmp, const std::string& path) {
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    const std::string why = std::strerror(errno);
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "': " + why);
-  }
-}
-
 // The OpenImageIO module, or std::runtime_error naming `path` when it is
 // missing or left out of this build.
 const detail::OiioApi& OiioFor(const std::string& path) {
@@ -60,7 +48,7 @@ const detail::OiioApi& OiioFor(const std::string& path) {
 void WriteWithOiio(const std::string& path, const char* format, const detail::OiioWriteSpec& spec,
                    const void* data) {
   const detail::OiioApi& oiio = OiioFor(path);
-  const std::string tmp = TempPathFor(path);
+  const std::string tmp = internal::TempPathBeside(path);
   std::string why;
   detail::OiioWriter* out = oiio.create(tmp.c_str(), format, &spec, &why);
   bool ok = out && oiio.write_rows(out, 0, spec.height, data, &why);
@@ -69,7 +57,7 @@ void WriteWithOiio(const std::string& path, const char* format, const detail::Oi
     std::remove(tmp.c_str());
     throw std::runtime_error("cannot write '" + path + "': " + (why.empty() ? "write failed" : why));
   }
-  RenameIntoPlace(tmp, path);
+  internal::RenameIntoPlace(tmp, path);
 }
 
 // A first guess of the code for each of 2^16 equal steps of linear light;
@@ -295,7 +283,7 @@ ImageWriter::ImageWriter(const std::string& path, int width, int height, int cha
     : impl_(std::make_unique<Impl>()) {
   Impl& m = *impl_;
   m.path = path;
-  m.tmp = TempPathFor(path);
+  m.tmp = internal::TempPathBeside(path);
   m.width = width;
   m.height = height;
   const int bits = sample == Sample::kUInt8 ? 8 : 32;
@@ -393,21 +381,12 @@ void ImageWriter::Commit() {
     m.tiff = nullptr;
     if (!ok) m.Fail("write failed (disk full?)");
   }
-  RenameIntoPlace(m.tmp, m.path);
+  internal::RenameIntoPlace(m.tmp, m.path);
   m.committed = true;
 }
 
 void WriteFileAtomically(const std::string& path, std::span<const std::uint8_t> bytes) {
-  const std::string tmp = TempPathFor(path);
-  std::FILE* f = std::fopen(tmp.c_str(), "wb");
-  if (!f) throw std::runtime_error("cannot write '" + path + "': " + std::strerror(errno));
-  const bool ok = std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size();
-  const bool closed = std::fclose(f) == 0;
-  if (!ok || !closed) {
-    std::remove(tmp.c_str());
-    throw std::runtime_error("cannot write '" + path + "': " + std::strerror(errno));
-  }
-  RenameIntoPlace(tmp, path);
+  internal::WriteAtomically(path, bytes);
 }
 
 }  // namespace planet

@@ -670,23 +670,6 @@ std::string ReadTextFile(const fs::path& p) {
   return s.str();
 }
 
-void WriteSharedFile(const fs::path& path, const std::string& text) {
-  char host[256] = {};
-  if (gethostname(host, sizeof host - 1) != 0) std::strcpy(host, "host");
-  const fs::path tmp = path.string() + ".tmp-" + host + "-" + std::to_string(getpid());
-  {
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(text.data(), static_cast<std::streamsize>(text.size()));
-    out.close();
-    if (!out) throw std::runtime_error("cannot write '" + tmp.string() + "'");
-  }
-  std::error_code ec;
-  fs::rename(tmp, path, ec);
-  if (ec) {
-    fs::remove(tmp, ec);
-    throw std::runtime_error("cannot write '" + path.string() + "'");
-  }
-}
 
 LevelContext BuildLevelContext(const RasterSource* source, const Body& body,
                                const Mapping& mapping, const PyramidBuildOptions& o,

@@ -208,11 +208,6 @@ BuildResult BuildPartition(const RasterSource* source, const Body& body, const M
                            const PyramidBuildOptions& options, BuildSetup setup,
                            std::chrono::steady_clock::time_point start);
 
-/// Writes `text` to `path` atomically through a temporary name unique to
-/// this host and process, so that processes on many machines may write the
-/// same shared file. Throws std::runtime_error.
-void WriteSharedFile(const std::filesystem::path& path, const std::string& text);
-
 /// The whole file at `path` as text; empty when it cannot be read.
 std::string ReadTextFile(const std::filesystem::path& path);
 

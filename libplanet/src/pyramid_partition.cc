@@ -31,6 +31,7 @@
 #include "planet/image_io.h"
 #include "planet/pyramid.h"
 #include "planet/raster.h"
+#include "atomic_file.h"
 #include "pyramid_build.h"
 
 namespace planet {
@@ -85,44 +86,6 @@ std::pair<std::size_t, std::size_t> IdSlice(const std::vector<TileKey>& tiles, s
   return {static_cast<std::size_t>(b - tiles.begin()), static_cast<std::size_t>(e - tiles.begin())};
 }
 
-// Writes a file through a temporary name and renames it into place.
-class AtomicFile {
- public:
-  explicit AtomicFile(fs::path path)
-      : path_(std::move(path)), tmp_(path_.string() + ".tmp-" + std::to_string(getpid())) {
-    out_.open(tmp_, std::ios::binary | std::ios::trunc);
-    if (!out_) throw std::runtime_error("cannot write '" + tmp_.string() + "'");
-  }
-  ~AtomicFile() {
-    if (!committed_) {
-      out_.close();
-      std::error_code ec;
-      fs::remove(tmp_, ec);
-    }
-  }
-  AtomicFile(const AtomicFile&) = delete;
-  AtomicFile& operator=(const AtomicFile&) = delete;
-  void Write(const void* data, std::size_t n) {
-    out_.write(static_cast<const char*>(data), static_cast<std::streamsize>(n));
-  }
-  template <typename T>
-  void Put(const T& value) {
-    Write(&value, sizeof value);
-  }
-  void Commit() {
-    out_.close();
-    if (!out_) throw std::runtime_error("cannot write '" + tmp_.string() + "' (disk full?)");
-    std::error_code ec;
-    fs::rename(tmp_, path_, ec);
-    if (ec) throw std::runtime_error("cannot write '" + path_.string() + "': " + ec.message());
-    committed_ = true;
-  }
-
- private:
-  fs::path path_, tmp_;
-  std::ofstream out_;
-  bool committed_ = false;
-};
 
 // Reads a state file, throwing a message that names it when it is short.
 class StateReader {
@@ -246,7 +209,7 @@ struct DoneMarker {
 // only when `work` has no keys).
 void SaveInteriors(const fs::path& path, const detail::LevelWork& work,
                    const detail::InteriorStore* interiors, int tile_size, int channels) {
-  AtomicFile out(path);
+  internal::AtomicFile out(fs::path(path).string());
   std::uint64_t count = 0;
   for (std::size_t k = 0; k < work.keys->size(); ++k) count += work.stores(k);
   out.Write(kInteriorsMagic, sizeof kInteriorsMagic);
@@ -305,7 +268,7 @@ void LoadInteriors(const fs::path& path, int level, int tile_size, int channels,
 }
 
 void SaveRanges(const fs::path& path, const std::vector<std::pair<TileKey, TileValueRange>>& r) {
-  AtomicFile out(path);
+  internal::AtomicFile out(fs::path(path).string());
   out.Write(kRangesMagic, sizeof kRangesMagic);
   out.Put(static_cast<std::uint64_t>(r.size()));
   for (const auto& [key, range] : r) {
@@ -342,7 +305,7 @@ void CheckStagedOptions(const fs::path& staging, const std::string& build_option
       return false;
     }
   };
-  if (!fs::exists(path)) detail::WriteSharedFile(path, build_options);
+  if (!fs::exists(path)) internal::WriteAtomically(path.string(), build_options);
   if (!same()) {
     throw std::invalid_argument("'" + staging.string() + "' holds a build of '" + output +
                                 "' from another input or with other options: finish that one, "
@@ -568,7 +531,7 @@ BuildResult BuildPartition(const RasterSource* source, const Body& body, const M
   SaveRanges(dir / kRangesName, loop.ranges());
   marker.tiles = own_total;
   marker.halo_tiles = result.halo_tiles;
-  WriteSharedFile(done_path, marker.ToJson());
+  internal::WriteAtomically(done_path.string(), marker.ToJson());
 
   result.tiles_written = loop.written();
   result.tiles_skipped = loop.skipped();

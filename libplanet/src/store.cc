@@ -9,7 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "planet/image_io.h"
+#include "atomic_file.h"
 #include "publish.h"
 #include "store_internal.h"
 
@@ -55,9 +55,7 @@ void RemoveTemporaries(const fs::path& dir) {
 }
 
 void WriteText(const fs::path& path, const std::string& text) {
-  WriteFileAtomically(path.string(), std::span<const std::uint8_t>(
-                                         reinterpret_cast<const std::uint8_t*>(text.data()),
-                                         text.size()));
+  internal::WriteAtomically(path.string(), text);
 }
 
 }  // namespace detail

@@ -18,7 +18,7 @@
 #include <unordered_map>
 
 #include "beneath.h"
-#include "planet/image_io.h"
+#include "atomic_file.h"
 #include "publish.h"
 #include "store_internal.h"
 #include "tile_index.h"
@@ -172,7 +172,7 @@ class DirectoryWriter final : public TileWriter {
   void Put(const TileKey& tile, const EncodedTile& encoded) override {
     const fs::path p = staging_ / DirectoryTilePath(tile, format_);
     fs::create_directories(p.parent_path());
-    WriteFileAtomically(p.string(), encoded.bytes);
+    internal::WriteAtomically(p.string(), encoded.bytes);
     Remember(tile, encoded.bytes.size(), Crc32(encoded.bytes));
   }
   void PutFrom(const TileKey& tile, const TileStore& source,
@@ -186,7 +186,7 @@ class DirectoryWriter final : public TileWriter {
     // The same bytes under a second name (read and checked just now); a
     // copy where links are not possible (another file system).
     if (root < 0 || ::linkat(root, rel.c_str(), AT_FDCWD, to.c_str(), 0) != 0) {
-      WriteFileAtomically(to.string(), b->bytes);
+      internal::WriteAtomically(to.string(), b->bytes);
     }
     Remember(tile, b->bytes.size(), b->crc32);
   }

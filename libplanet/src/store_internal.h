@@ -45,7 +45,7 @@ std::unique_ptr<TileWriter> MakeArchiveWriter(const TileFormat& format,
 
 /// Removes leftovers of interrupted atomic writes (".tmp-" files) below `dir`.
 void RemoveTemporaries(const std::filesystem::path& dir);
-/// Writes `text` to `path` atomically (WriteFileAtomically).
+/// Writes `text` to `path` atomically (internal::WriteAtomically).
 void WriteText(const std::filesystem::path& path, const std::string& text);
 
 }  // namespace planet::detail
