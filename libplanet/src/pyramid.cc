@@ -32,6 +32,7 @@
 #include <unordered_set>
 
 #include "planet/image_io.h"
+#include "parallel.h"
 #include "pyramid_build.h"
 #include "pyramid_sample.h"
 #include "srgb.h"
@@ -45,32 +46,7 @@ constexpr double kPi = 3.14159265358979323846;
 
 using Clock = std::chrono::steady_clock;
 
-// Runs f(index, worker) for index in [0, n) on `threads` workers; the first
-// exception stops the others and is rethrown.
-template <typename F>
-void ParallelFor(std::size_t n, int threads, F&& f) {
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> stop{false};
-  std::exception_ptr error;
-  std::mutex error_mutex;
-  auto work = [&](int worker) {
-    try {
-      for (std::size_t i; !stop && (i = next.fetch_add(1)) < n;) f(i, worker);
-    } catch (...) {
-      std::lock_guard lock(error_mutex);
-      if (!error) error = std::current_exception();
-      stop = true;
-    }
-  };
-  if (threads <= 1 || n <= 1) {
-    work(0);
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(work, t);
-    for (auto& t : pool) t.join();
-  }
-  if (error) std::rethrow_exception(error);
-}
+using internal::ParallelFor;
 
 // Seconds, summed over threads, of one phase.
 struct PhaseClock {
@@ -658,11 +634,6 @@ BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapp
   return setup;
 }
 
-int WorkerThreads(int threads) {
-  return threads > 0 ? threads
-                     : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-}
-
 std::string ReadTextFile(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream s;
@@ -686,7 +657,7 @@ LevelContext BuildLevelContext(const RasterSource* source, const Body& body,
   context.alpha = setup.alpha;
   context.srgb = setup.manifest.srgb;
   context.writer = &writer;
-  context.threads = WorkerThreads(o.threads);
+  context.threads = internal::WorkerThreads(o.threads);
   context.memory_budget = o.memory_budget;
   context.temp_dir = temp_dir;
   context.progress = o.progress;

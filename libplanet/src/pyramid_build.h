@@ -211,7 +211,4 @@ BuildResult BuildPartition(const RasterSource* source, const Body& body, const M
 /// The whole file at `path` as text; empty when it cannot be read.
 std::string ReadTextFile(const std::filesystem::path& path);
 
-/// The number of worker threads `threads` asks for (0: all cores).
-int WorkerThreads(int threads);
-
 }  // namespace planet::detail

@@ -32,6 +32,7 @@
 #include "planet/pyramid.h"
 #include "planet/raster.h"
 #include "atomic_file.h"
+#include "parallel.h"
 #include "pyramid_build.h"
 
 namespace planet {
@@ -671,7 +672,7 @@ BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
     }
   }
   const int n = m.format.layout.tile_size;
-  const int threads = detail::WorkerThreads(o.threads);
+  const int threads = internal::WorkerThreads(o.threads);
   detail::LevelContext context;
   context.format = m.format;
   context.channels = first.channels;

@@ -1,18 +1,16 @@
 #include "planet/resample.h"
 
 #include <algorithm>
-#include <atomic>
 #include <bit>
 #include <climits>
 #include <cmath>
 #include <cstring>
-#include <exception>
 #include <limits>
-#include <mutex>
+#include <memory>
 #include <span>
-#include <thread>
 #include <utility>
 
+#include "parallel.h"
 #include "raster_block.h"
 #include "simd2.h"
 
@@ -1279,52 +1277,38 @@ void RunChunks(const RasterSource& source, const Body& body, const Mapping& mapp
                float* coverage = nullptr) {
   const int nc = source.spec().channels;
   const int chunks = (grid.height + kChunkRows - 1) / kChunkRows;
-  int threads = options.threads > 0 ? options.threads
-                                    : static_cast<int>(std::thread::hardware_concurrency());
-  threads = std::clamp(threads, 1, std::max(1, chunks));
-
-  std::atomic<int> next_chunk{0};
-  std::mutex error_mutex;
-  std::exception_ptr error;
-
+  // Each worker resamples the chunks it takes with its own resampler (made
+  // at its first chunk) and buffer; a chunk's values do not depend on which
+  // worker computes it.
+  const std::size_t workers = static_cast<std::size_t>(internal::WorkerThreads(options.threads));
   auto work = [&](auto channels) {
     constexpr int NC = decltype(channels)::value;
-    try {
-      ChunkResampler<NC> chunk(source, body, mapping, grid, options);
-      chunk.set_coverage(coverage);
-      std::vector<float> own;
-      for (int c; (c = next_chunk.fetch_add(1)) < chunks;) {
-        const int j0 = c * kChunkRows, j1 = std::min(grid.height, j0 + kChunkRows);
-        if (float* values = target(j0)) {
-          chunk.Run(j0, j1, values, kChunkRows, [](int, int, const float*) {}, rects);
-        } else {
-          // Into this worker's buffer, handed over in bands of kSinkRows.
-          own.resize(static_cast<std::size_t>(kSinkRows) * grid.width * NC);
-          chunk.Run(j0, j1, own.data(), kSinkRows, deliver);
-        }
+    std::vector<std::unique_ptr<ChunkResampler<NC>>> resamplers(workers);
+    std::vector<std::vector<float>> own(workers);
+    internal::ParallelFor(static_cast<std::size_t>(chunks), options.threads,
+                          [&](std::size_t c, int w) {
+      std::unique_ptr<ChunkResampler<NC>>& chunk = resamplers[static_cast<std::size_t>(w)];
+      if (!chunk) {
+        chunk = std::make_unique<ChunkResampler<NC>>(source, body, mapping, grid, options);
+        chunk->set_coverage(coverage);
       }
-    } catch (...) {
-      std::lock_guard lock(error_mutex);
-      if (!error) error = std::current_exception();
-      next_chunk = chunks;  // stop the others
-    }
+      const int j0 = static_cast<int>(c) * kChunkRows, j1 = std::min(grid.height, j0 + kChunkRows);
+      if (float* values = target(j0)) {
+        chunk->Run(j0, j1, values, kChunkRows, [](int, int, const float*) {}, rects);
+      } else {
+        // Into this worker's buffer, handed over in bands of kSinkRows.
+        std::vector<float>& buffer = own[static_cast<std::size_t>(w)];
+        buffer.resize(static_cast<std::size_t>(kSinkRows) * grid.width * NC);
+        chunk->Run(j0, j1, buffer.data(), kSinkRows, deliver);
+      }
+    });
   };
-  auto run = [&] {
-    switch (nc) {
-      case 1: work(std::integral_constant<int, 1>{}); break;
-      case 2: work(std::integral_constant<int, 2>{}); break;
-      case 3: work(std::integral_constant<int, 3>{}); break;
-      default: work(std::integral_constant<int, 4>{}); break;
-    }
-  };
-  if (threads == 1) {
-    run();
-  } else {
-    std::vector<std::thread> pool;
-    for (int t = 0; t < threads; ++t) pool.emplace_back(run);
-    for (auto& th : pool) th.join();
+  switch (nc) {
+    case 1: work(std::integral_constant<int, 1>{}); break;
+    case 2: work(std::integral_constant<int, 2>{}); break;
+    case 3: work(std::integral_constant<int, 3>{}); break;
+    default: work(std::integral_constant<int, 4>{}); break;
   }
-  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace
