@@ -20,6 +20,10 @@ add_library(planet
   src/beneath.cc
   src/publish.cc
   src/pyramid.cc
+  src/build_options.cc
+  src/pyramid_geometry.cc
+  src/interior_store.cc
+  src/pyramid_verify.cc
   src/pyramid_partition.cc
   src/pyramid_sample.cc
   src/pyramid_mosaic.cc

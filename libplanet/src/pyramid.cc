@@ -1,9 +1,10 @@
-// The pyramid build (resample, mip, borders, encode, write; resume) and
-// reading values back out of a pyramid.
+// The pyramid build: its setup, the level loop (resample, mip, borders,
+// encode, write), staging and resume. The options' checks are in
+// build_options.cc, the pyramid's geometry in pyramid_geometry.cc, a
+// level's interiors in interior_store.cc, VerifyPyramid in pyramid_verify.cc.
 #include "planet/pyramid.h"
 
 #include <fcntl.h>
-#include <sys/mman.h>
 #include <libdeflate.h>
 #include <unistd.h>
 
@@ -18,15 +19,11 @@
 #include <exception>
 #include <filesystem>
 #include <fstream>
-#include <iterator>
 #include <limits>
-#include <list>
 #include <mutex>
-#include <new>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
-#include <thread>
 #include <tuple>
 #include <unordered_map>
 #include <unordered_set>
@@ -42,8 +39,6 @@ namespace {
 
 namespace fs = std::filesystem;
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-constexpr double kPi = 3.14159265358979323846;
-
 using Clock = std::chrono::steady_clock;
 
 using internal::ParallelFor;
@@ -323,246 +318,12 @@ namespace {
 using detail::LinearToSrgb;
 using detail::SrgbToLinear;
 
-bool SameBits(float a, float b) { return (a != a && b != b) || a == b; }
-
 }  // namespace
 
 // ---------------------------------------------------------------------------
-// Interiors of one level.
-
-namespace detail {
-
-InteriorStore::InteriorStore(std::size_t count, std::size_t floats, std::size_t budget,
-                             const fs::path& dir)
-    : floats_(floats) {
-  const std::size_t bytes = count * floats * sizeof(float);
-  if (bytes <= budget) {
-    if (bytes == 0) return;
-    void* p = mmap(nullptr, bytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-    if (p == MAP_FAILED) throw std::bad_alloc();
-    if (bytes >= (std::size_t{2} << 20)) madvise(p, bytes, MADV_HUGEPAGE);  // advice only
-    memory_ = static_cast<float*>(p);
-    mapped_bytes_ = bytes;
-    return;
-  }
-  const std::string path = (dir / ("interiors.tmp-" + std::to_string(getpid()))).string();
-  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_TRUNC, 0600);
-  if (fd_ < 0) throw std::runtime_error("cannot create temporary file '" + path + "'");
-  ::unlink(path.c_str());
-}
-
-InteriorStore::~InteriorStore() {
-  if (memory_) munmap(memory_, mapped_bytes_);
-  if (fd_ >= 0) ::close(fd_);
-}
-
-void InteriorStore::Write(std::size_t slot, const float* data) {
-  if (fd_ < 0) {
-    std::memcpy(memory_ + slot * floats_, data, floats_ * sizeof(float));
-    return;
-  }
-  const std::size_t n = floats_ * sizeof(float);
-  const auto* p = reinterpret_cast<const char*>(data);
-  for (std::size_t done = 0; done < n;) {
-    const ssize_t w = ::pwrite(fd_, p + done, n - done, static_cast<off_t>(slot * n + done));
-    if (w <= 0) throw std::runtime_error("cannot write the temporary interior file (disk full?)");
-    done += static_cast<std::size_t>(w);
-  }
-}
-
-const float* InteriorStore::View(std::size_t slot, std::vector<float>& buffer) const {
-  if (fd_ < 0) return memory_ + slot * floats_;
-  buffer.resize(floats_);
-  Read(slot, buffer.data());
-  return buffer.data();
-}
-
-void InteriorStore::Read(std::size_t slot, float* data) const {
-  if (fd_ < 0) {
-    std::memcpy(data, memory_ + slot * floats_, floats_ * sizeof(float));
-    return;
-  }
-  const std::size_t n = floats_ * sizeof(float);
-  auto* p = reinterpret_cast<char*>(data);
-  for (std::size_t done = 0; done < n;) {
-    const ssize_t r = ::pread(fd_, p + done, n - done, static_cast<off_t>(slot * n + done));
-    if (r <= 0) throw std::runtime_error("cannot read the temporary interior file");
-    done += static_cast<std::size_t>(r);
-  }
-}
-
-}  // namespace detail
-
-// ---------------------------------------------------------------------------
-// Geometry of the pyramid.
-
-BorderSource BorderSourcePixel(const TileKey& tile, const TileLayout& layout, int i, int j) {
-  const int n = layout.tile_size, b = layout.border;
-  // Where the pixel lies in a tile of the same face (the tile itself, or one
-  // of the eight around it), the same place a tile over: what the unfolding
-  // below gives there (pixel centres never lie on a face edge), without it.
-  const int dx = i < b ? -1 : i >= n + b ? 1 : 0, dy = j < b ? -1 : j >= n + b ? 1 : 0;
-  const std::int64_t tx0 = std::int64_t{tile.x()} + dx, ty0 = std::int64_t{tile.y()} + dy;
-  const std::int64_t side = tile.tiles_per_side();
-  if (tx0 >= 0 && ty0 >= 0 && tx0 < side && ty0 < side) {
-    BorderSource r;
-    r.source = TileKey(tile.face(), tile.level(), static_cast<std::uint32_t>(tx0),
-                       static_cast<std::uint32_t>(ty0));
-    r.x = i - b - dx * n;
-    r.y = j - b - dy * n;
-    return r;
-  }
-  const double tiles = static_cast<double>(tile.tiles_per_side());
-  // Exact: dyadic fractions throughout (n is a power of two).
-  const double s = (tile.x() + (i + 0.5 - b) / n) / tiles;
-  const double t = (tile.y() + (j + 0.5 - b) / n) / tiles;
-  const FaceUV<double> p = UnfoldAdjusted(tile.face(), SToU(s), TToV(t));
-  const double fs_ = UToS(p.u) * tiles, ft = VToT(p.v) * tiles;
-  const std::uint32_t last = tile.tiles_per_side() - 1;
-  const auto tx = static_cast<std::uint32_t>(std::clamp(std::floor(fs_), 0.0, double(last)));
-  const auto ty = static_cast<std::uint32_t>(std::clamp(std::floor(ft), 0.0, double(last)));
-  BorderSource r;
-  r.source = TileKey(p.face, tile.level(), tx, ty);
-  r.x = std::clamp(static_cast<int>(std::floor((fs_ - tx) * n)), 0, n - 1);
-  r.y = std::clamp(static_cast<int>(std::floor((ft - ty) * n)), 0, n - 1);
-  return r;
-}
-
-double MaxPixelAngle(const Mapping& mapping, int tile_size, int level) {
-  // Angle per unit of u' (or v'), by central differences over a grid on one
-  // face: every face is alike.
-  static constexpr int kGrid = 64;
-  const double h = 1e-5;
-  auto dir = [&](double u, double v) {
-    const UV<double> st = mapping.Inverse(std::clamp(u, -1.0, 1.0), std::clamp(v, -1.0, 1.0));
-    return FaceUVToDirection(0, st.u, st.v);
-  };
-  auto angle = [](const Vec3& a, const Vec3& b) {
-    const Vec3 c{a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-    return std::atan2(std::sqrt(c.x * c.x + c.y * c.y + c.z * c.z),
-                      a.x * b.x + a.y * b.y + a.z * b.z);
-  };
-  double stretch = 0;
-  for (int a = 0; a <= kGrid; ++a) {
-    for (int c = 0; c <= kGrid; ++c) {
-      const double u = std::clamp(-1 + 2.0 * a / kGrid, -1 + h, 1 - h);
-      const double v = std::clamp(-1 + 2.0 * c / kGrid, -1 + h, 1 - h);
-      stretch = std::max(stretch, angle(dir(u - h, v), dir(u + h, v)) / (2 * h));
-      stretch = std::max(stretch, angle(dir(u, v - h), dir(u, v + h)) / (2 * h));
-    }
-  }
-  return stretch * 2.0 / (static_cast<double>(tile_size) * std::ldexp(1.0, level));
-}
-
-int ChooseMaxLevel(const GeoReference& geo, const Mapping& mapping, int tile_size) {
-  const double input = std::min(geo.lat_step, geo.lon_step) * kPi / 180.0;
-  const double level0 = MaxPixelAngle(mapping, tile_size, 0);
-  for (int level = 0; level < 20; ++level) {
-    if (level0 / std::ldexp(1.0, level) <= input * (1 + 1e-9)) return level;
-  }
-  return 20;
-}
-
-std::vector<std::vector<TileKey>> PyramidTiles(const Body& body, const Mapping& mapping,
-                                               const Extent& extent, bool global, int max_level) {
-  std::vector<std::vector<TileKey>> tiles(max_level + 1);
-  auto& top = tiles[max_level];
-  if (global) {
-    const std::uint32_t n = std::uint32_t{1} << max_level;
-    top.reserve(std::size_t(6) * n * n);
-    for (Face f = 0; f < kFaceCount; ++f) {
-      for (std::uint32_t y = 0; y < n; ++y) {
-        for (std::uint32_t x = 0; x < n; ++x) top.emplace_back(f, max_level, x, y);
-      }
-    }
-    std::sort(top.begin(), top.end());
-  } else {
-    LatLonRect rect;
-    rect.lat_min = std::max(-90.0, extent.south);
-    rect.lat_max = std::min(90.0, extent.north);
-    if (extent.east - extent.west < 360) {
-      rect.lon_min = WrapLongitude(extent.west);
-      rect.lon_max = WrapLongitude(extent.east);
-      if (rect.lon_max == -180 && extent.east > extent.west) rect.lon_max = 180;
-    }
-    top = TilesCoveringRect(body, mapping, rect, max_level, std::size_t(1) << 26);
-  }
-  for (int level = max_level - 1; level >= 0; --level) {
-    std::vector<TileKey>& out = tiles[level];
-    for (const TileKey& t : tiles[level + 1]) {
-      const TileKey p = t.parent();
-      if (out.empty() || !(out.back() == p)) out.push_back(p);
-    }
-    // Sorted children give sorted parents: a tile's descendants' ids form
-    // one contiguous range around its own.
-  }
-  return tiles;
-}
-
-// ---------------------------------------------------------------------------
-// Options.
-
-TileFormat PyramidBuildOptions::tile_format() const {
-  TileFormat f;
-  f.layout = layout;
-  f.type = imagery ? TileDataType::kRgba8 : elevation_type;
-  f.encoding = encoding;
-  if (f.type == TileDataType::kInt16) {
-    f.scale = scale;
-    f.offset = offset;
-  }
-  return f;
-}
-
-void PyramidBuildOptions::Validate() const {
-  const int n = layout.tile_size;
-  if (n < 64 || n > 1024 || (n & (n - 1)) != 0) {
-    throw std::invalid_argument("PyramidBuildOptions::layout.tile_size must be a power of two in [64, 1024], got " +
-                                std::to_string(n));
-  }
-  if (layout.border < 1 || layout.border > 4) {
-    throw std::invalid_argument("PyramidBuildOptions::layout.border must lie in [1, 4], got " +
-                                std::to_string(layout.border));
-  }
-  if (max_level && (*max_level < 0 || *max_level > 20)) {
-    throw std::invalid_argument("PyramidBuildOptions::max_level must lie in [0, 20], got " +
-                                std::to_string(*max_level));
-  }
-  if (imagery && elevation_type != TileDataType::kFloat32) {
-    throw std::invalid_argument("PyramidBuildOptions::elevation_type applies to elevation only (imagery is rgba8)");
-  }
-  const TileFormat f = tile_format();
-  if (f.type == TileDataType::kInt16 && !(scale > 0 && std::isfinite(scale))) {
-    throw std::invalid_argument("PyramidBuildOptions::scale must be a positive number");
-  }
-  if (!f.valid()) {
-    throw std::invalid_argument(std::string("PyramidBuildOptions::encoding ") + TileEncodingName(encoding) +
-                                " cannot hold " + TileDataTypeName(f.type) +
-                                " tiles (rgba8 and int16: png; float32: zstd, deflate or raw)");
-  }
-  if (threads < 0) throw std::invalid_argument("PyramidBuildOptions::threads must be at least 1 (0: all cores)");
-  if (force && resume) throw std::invalid_argument("give PyramidBuildOptions::force or PyramidBuildOptions::resume, not both");
-  if (output.empty()) throw std::invalid_argument("no output path");
-  if (partition) {
-    if (partition->count < 1 || partition->count > PyramidPartition::kMaxPartitions) {
-      throw std::invalid_argument("PyramidBuildOptions::partition: the count must lie in [1, " +
-                                  std::to_string(PyramidPartition::kMaxPartitions) + "], got " +
-                                  std::to_string(partition->count));
-    }
-    if (partition->index < 1 || partition->index > partition->count) {
-      throw std::invalid_argument("PyramidBuildOptions::partition: the index must lie in [1, " +
-                                  std::to_string(partition->count) + "], got " +
-                                  std::to_string(partition->index));
-    }
-  }
-}
+// The build.
 
 std::string StagingPath(const std::string& output) { return output + ".partial"; }
-
-std::string PartitionsPath(const std::string& output) { return output + ".partitions"; }
-
-// ---------------------------------------------------------------------------
-// The build.
 
 namespace detail {
 
@@ -1195,175 +956,5 @@ BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping
 }
 
 }  // namespace detail
-
-std::vector<VerifyFault> VerifyPyramid(const TileStore& store, std::size_t max_faults) {
-  std::vector<VerifyFault> faults;
-  auto fault = [&](std::string msg) {
-    if (faults.size() < max_faults) faults.push_back({std::move(msg)});
-  };
-  const PyramidManifest& m = store.manifest();
-  const TileFormat& f = m.format;
-  const int n = f.layout.tile_size, b = f.layout.border, size = f.stored_size();
-  const int channels = f.channels();
-  if (static_cast<int>(m.levels.size()) != m.max_level - m.min_level + 1) {
-    fault("manifest: " + std::to_string(m.levels.size()) + " level entries for levels " +
-          std::to_string(m.min_level) + ".." + std::to_string(m.max_level));
-  }
-  try {
-    (void)m.GetBody();
-    (void)m.GetMapping();
-  } catch (const InputError& e) {
-    fault(e.what());
-  }
-  // The tiles the manifest's coverage calls for, level by level.
-  std::vector<std::vector<TileKey>> expected;
-  try {
-    expected = PyramidTiles(m.GetBody(), m.GetMapping(), Extent{m.west, m.south, m.east, m.north},
-                            m.global, m.max_level);
-    if (!m.global && m.inputs.size() > 1) {
-      // A mosaic: the union of its inputs' tiles.
-      for (auto& level : expected) level.clear();
-      for (const ManifestInput& in : m.inputs) {
-        const auto tiles = PyramidTiles(m.GetBody(), m.GetMapping(),
-                                        Extent{in.west, in.south, in.east, in.north}, in.global,
-                                        m.max_level);
-        for (std::size_t l = 0; l < tiles.size(); ++l) {
-          std::vector<TileKey> merged;
-          std::set_union(expected[l].begin(), expected[l].end(), tiles[l].begin(), tiles[l].end(),
-                         std::back_inserter(merged));
-          expected[l].swap(merged);
-        }
-      }
-    }
-  } catch (const std::exception& e) {
-    fault(std::string("manifest: cannot list the tiles of its coverage: ") + e.what());
-  }
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  std::vector<std::uint64_t> coarser;
-  for (int level = m.min_level; level <= m.max_level; ++level) {
-    const std::vector<std::uint64_t> ids = store.TileIds(level);
-    const auto entry = std::find_if(m.levels.begin(), m.levels.end(),
-                                    [&](const LevelInfo& li) { return li.level == level; });
-    if (entry == m.levels.end()) {
-      fault("manifest: no entry for level " + std::to_string(level));
-    } else if (entry->tiles != ids.size()) {
-      fault("level " + std::to_string(level) + ": " + std::to_string(ids.size()) +
-            " tiles stored, the manifest says " + std::to_string(entry->tiles));
-    }
-    if (static_cast<std::size_t>(level) < expected.size()) {
-      std::vector<std::uint64_t> want;
-      for (const TileKey& k : expected[level]) want.push_back(k.id());
-      std::vector<std::uint64_t> missing, extra;
-      std::set_difference(want.begin(), want.end(), ids.begin(), ids.end(),
-                          std::back_inserter(missing));
-      std::set_difference(ids.begin(), ids.end(), want.begin(), want.end(),
-                          std::back_inserter(extra));
-      for (std::size_t k = 0; k < missing.size() && k < 10; ++k) {
-        fault("tile " + TileKey::FromId(missing[k]).ToString() + " is missing");
-      }
-      for (std::size_t k = 0; k < extra.size() && k < 10; ++k) {
-        fault("tile " + TileKey::FromId(extra[k]).ToString() +
-              " is not in the manifest's coverage");
-      }
-    }
-    const std::uint64_t all = std::uint64_t{6} << (2 * level);
-    if (m.global && ids.size() != all) {
-      fault("level " + std::to_string(level) + ": " + std::to_string(ids.size()) + " of " +
-            std::to_string(all) + " tiles of a global pyramid");
-    }
-    std::unordered_set<std::uint64_t> unreadable;  // faults already reported
-    // Decoded tiles, a bounded cache (Hilbert order keeps neighbours near).
-    std::list<std::pair<std::uint64_t, std::shared_ptr<const TileImage>>> lru;
-    std::unordered_map<std::uint64_t, decltype(lru)::iterator> index;
-    auto get = [&](const TileKey& key) -> std::shared_ptr<const TileImage> {
-      const auto it = index.find(key.id());
-      if (it != index.end()) {
-        lru.splice(lru.begin(), lru, it->second);
-        return it->second->second;
-      }
-      std::shared_ptr<const TileImage> img;
-      if (std::binary_search(ids.begin(), ids.end(), key.id())) {
-        try {
-          auto t = store.ReadTile(key);
-          if (t) img = std::make_shared<const TileImage>(std::move(*t));
-        } catch (const InputError& e) {
-          // Unreadable, corrupt (its index's size or CRC-32) or undecodable:
-          // said once, here.
-          fault(std::string(e.what()));
-          unreadable.insert(key.id());
-        }
-      }
-      lru.emplace_front(key.id(), img);
-      index[key.id()] = lru.begin();
-      if (lru.size() > 256) {
-        index.erase(lru.back().first);
-        lru.pop_back();
-      }
-      return img;
-    };
-    for (const std::uint64_t id : ids) {
-      if (faults.size() >= max_faults) return faults;
-      const TileKey key = TileKey::FromId(id);
-      if (level > m.min_level && !std::binary_search(coarser.begin(), coarser.end(),
-                                                     key.parent().id())) {
-        fault("tile " + key.ToString() + ": its parent " + key.parent().ToString() +
-              " is missing");
-      }
-      const auto img = get(key);
-      if (!img) {
-        if (!unreadable.count(id)) fault("tile " + key.ToString() + " is listed but absent");
-        continue;
-      }
-      // Seams: every border pixel equals the interior pixel it copies.
-      int bad = 0;
-      for (int j = 0; j < size && bad == 0; ++j) {
-        for (int i = 0; i < size && bad == 0; ++i) {
-          if (i >= b && i < n + b && j >= b && j < n + b) continue;
-          const BorderSource src = BorderSourcePixel(key, f.layout, i, j);
-          const auto other = get(src.source);
-          for (int c = 0; c < channels; ++c) {
-            const float mine = img->at(i, j, c);
-            // Where the source tile is absent, the border holds no data.
-            const float theirs =
-                other ? other->at(src.x + b, src.y + b, c) : (channels == 4 ? 0.0f : kNaN);
-            if (!SameBits(mine, theirs)) {
-              fault("tile " + key.ToString() + ": border pixel (" + std::to_string(i) + ", " +
-                    std::to_string(j) + ") differs from " + src.source.ToString() +
-                    " interior pixel (" + std::to_string(src.x) + ", " + std::to_string(src.y) +
-                    ")");
-              ++bad;
-              break;
-            }
-          }
-        }
-      }
-      if (m.kind == "elevation") {
-        float tlo = std::numeric_limits<float>::infinity(), thi = -tlo;
-        for (float v : img->values) {
-          if (v == v) {
-            tlo = std::min(tlo, v);
-            thi = std::max(thi, v);
-          }
-        }
-        if (tlo > thi) tlo = thi = kNaN;
-        const auto rec = store.ValueRange(key);
-        if (!rec || !SameBits(rec->min, tlo) || !SameBits(rec->max, thi)) {
-          fault("tile " + key.ToString() + ": recorded value range does not match its pixels");
-        }
-        if (tlo == tlo) {
-          lo = std::min(lo, double(tlo));
-          hi = std::max(hi, double(thi));
-        }
-      }
-    }
-    coarser = ids;
-  }
-  if (m.kind == "elevation" && lo <= hi &&
-      (static_cast<float>(m.value_min) != static_cast<float>(lo) ||
-       static_cast<float>(m.value_max) != static_cast<float>(hi))) {
-    fault("manifest: value_range does not match the tiles");
-  }
-  return faults;
-}
 
 }  // namespace planet
