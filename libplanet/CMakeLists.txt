@@ -24,6 +24,8 @@ add_library(planet
   src/pyramid_geometry.cc
   src/interior_store.cc
   src/pyramid_verify.cc
+  src/mip.cc
+  src/file_crc32.cc
   src/pyramid_partition.cc
   src/pyramid_sample.cc
   src/pyramid_mosaic.cc

@@ -4,9 +4,6 @@
 // level's interiors in interior_store.cc, VerifyPyramid in pyramid_verify.cc.
 #include "planet/pyramid.h"
 
-#include <fcntl.h>
-#include <libdeflate.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -29,6 +26,7 @@
 #include <unordered_set>
 
 #include "planet/image_io.h"
+#include "mip.h"
 #include "parallel.h"
 #include "pyramid_build.h"
 #include "pyramid_sample.h"
@@ -94,99 +92,6 @@ struct EdgeLayout {
   }
 };
 
-// Box-filters the n x n interior `child` 2 x 2 into the n/2 x n/2 quarter
-// of the n x n interior `parent` at (ox, oy): each parent pixel the mean of
-// the valid ones of its four children (NaN: none valid), colour weighted by
-// alpha where the last channel is alpha.
-// MipQuarter without alpha, for NC channels (no data in channel 0): the
-// same sums in the same order (an invalid sample adds +0 instead of being
-// skipped, which leaves every sum as it was), written so that the
-// compiler vectorises the rows.
-template <int NC>
-void MipQuarterOpaque(const float* child, float* parent, int n, int ox, int oy) {
-  const std::size_t row = static_cast<std::size_t>(n) * NC;
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (int j = 0; j < n / 2; ++j) {
-    const float* top = child + static_cast<std::size_t>(2 * j) * row;
-    const float* bottom = top + row;
-    float* out = parent + ((oy + j) * static_cast<std::size_t>(n) + ox) * NC;
-    int i = 0;
-    if constexpr (NC == 1) {
-      // Four parent pixels at a time (GCC/Clang vector types): the same
-      // operations in the same order, lane by lane.
-      typedef float F4 __attribute__((vector_size(16)));
-      typedef float F8 __attribute__((vector_size(32)));
-      const F4 zero = {0, 0, 0, 0}, one = {1, 1, 1, 1}, nan4 = {nan, nan, nan, nan};
-      for (; i + 4 <= n / 2; i += 4) {
-        F8 t, b;
-        std::memcpy(&t, top + 2 * i, sizeof t);
-        std::memcpy(&b, bottom + 2 * i, sizeof b);
-        const F4 q[4] = {__builtin_shufflevector(t, t, 0, 2, 4, 6), __builtin_shufflevector(t, t, 1, 3, 5, 7),
-                         __builtin_shufflevector(b, b, 0, 2, 4, 6), __builtin_shufflevector(b, b, 1, 3, 5, 7)};
-        F4 sum = zero, count = zero;
-        for (int k = 0; k < 4; ++k) {
-          const auto valid = q[k] == q[k];
-          sum += valid ? q[k] : zero;
-          count += valid ? one : zero;
-        }
-        const F4 mean = count > zero ? sum / count : nan4;
-        std::memcpy(out + i, &mean, sizeof mean);
-      }
-    }
-    for (; i < n / 2; ++i) {
-      const float* q[4] = {top + 2 * i * NC, top + (2 * i + 1) * NC, bottom + 2 * i * NC,
-                           bottom + (2 * i + 1) * NC};
-      bool valid[4];
-      int count = 0;
-      for (int k = 0; k < 4; ++k) {
-        valid[k] = q[k][0] == q[k][0];
-        count += valid[k];
-      }
-      for (int ch = 0; ch < NC; ++ch) {
-        float sum = 0;
-        for (int k = 0; k < 4; ++k) sum += valid[k] ? q[k][ch] : 0.0f;
-        // No valid sample: stays no data (the parent starts as NaN).
-        out[i * NC + ch] = count > 0 ? sum / static_cast<float>(count) : nan;
-      }
-    }
-  }
-}
-
-void MipQuarter(const float* child, float* parent, int n, int channels, bool alpha, int ox,
-                int oy) {
-  if (!alpha && channels == 1) return MipQuarterOpaque<1>(child, parent, n, ox, oy);
-  if (!alpha && channels == 3) return MipQuarterOpaque<3>(child, parent, n, ox, oy);
-  for (int j = 0; j < n / 2; ++j) {
-    for (int i = 0; i < n / 2; ++i) {
-      float* out = &parent[((oy + j) * static_cast<std::size_t>(n) + ox + i) * channels];
-      float sum[4] = {0, 0, 0, 0};
-      float alpha_sum = 0;
-      int count = 0;
-      for (int dy = 0; dy < 2; ++dy) {
-        for (int dx = 0; dx < 2; ++dx) {
-          const float* p = &child[((2 * j + dy) * static_cast<std::size_t>(n) + 2 * i + dx) * channels];
-          if (p[0] != p[0]) continue;
-          ++count;
-          if (alpha) {
-            const float a = p[channels - 1];
-            for (int ch = 0; ch < channels - 1; ++ch) sum[ch] += p[ch] * a;
-            alpha_sum += a;
-          } else {
-            for (int ch = 0; ch < channels; ++ch) sum[ch] += p[ch];
-          }
-        }
-      }
-      if (count == 0) continue;  // stays NaN
-      if (alpha) {
-        for (int ch = 0; ch < channels - 1; ++ch) out[ch] = alpha_sum > 0 ? sum[ch] / alpha_sum : 0.0f;
-        out[channels - 1] = alpha_sum / count;
-      } else {
-        for (int ch = 0; ch < channels; ++ch) out[ch] = sum[ch] / count;
-      }
-    }
-  }
-}
-
 // The next coarser level's interiors (and their edge strips), assembled as
 // the children come, in any order and from many threads: a parent is
 // stored once its last child present is in. Only the parents being
@@ -233,7 +138,7 @@ class ParentLevel {
       out = it->second.data();  // stays put: never resized while assembling
     }
     const TileKey& p = parents_[parent];
-    MipQuarter(child, out, n_, channels_, alpha_, static_cast<int>(key.x() - 2 * p.x()) * (n_ / 2),
+    detail::MipQuarter(child, out, n_, channels_, alpha_, static_cast<int>(key.x() - 2 * p.x()) * (n_ / 2),
                static_cast<int>(key.y() - 2 * p.y()) * (n_ / 2));
     std::vector<float> done;
     {
@@ -279,41 +184,6 @@ class ParentLevel {
   std::unordered_map<std::size_t, std::vector<float>> assembling_;
   std::vector<std::vector<float>> spare_;
 };
-
-// The zlib CRC-32 of a file's bytes, as 8 hex digits, and its size. Read
-// in 4 MiB pieces and checksummed with libdeflate's CRC-32 (the same
-// polynomial and value as zlib's crc32, several times faster: PCLMULQDQ).
-std::string Crc32OfFile(const std::string& path, std::uint64_t* size) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) throw InputError("cannot read '" + path + "'");
-  std::vector<unsigned char> buf(std::size_t(4) << 20);
-  std::uint32_t crc = 0;
-  *size = 0;
-  for (;;) {
-    const ssize_t n = ::read(fd, buf.data(), buf.size());
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0) {
-      const int e = errno;
-      ::close(fd);
-      throw InputError("cannot read '" + path + "': " + std::strerror(e));
-    }
-    if (n == 0) break;
-    crc = libdeflate_crc32(crc, buf.data(), static_cast<std::size_t>(n));
-    *size += static_cast<std::uint64_t>(n);
-  }
-  ::close(fd);
-  char hex[16];
-  std::snprintf(hex, sizeof hex, "%08x", static_cast<unsigned>(crc));
-  return hex;
-}
-
-}  // namespace
-
-namespace detail {
-std::string FileCrc32(const std::string& path, std::uint64_t* size) { return Crc32OfFile(path, size); }
-}  // namespace detail
-
-namespace {
 
 using detail::LinearToSrgb;
 using detail::SrgbToLinear;
@@ -371,7 +241,7 @@ BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapp
   for (int l = 0; l <= max_level; ++l) m.levels.push_back({l, setup.tiles[l].size()});
   const std::string input_path = o.input_path.empty() ? spec.path : o.input_path;
   m.input_name = fs::path(input_path).filename().string();
-  m.input_crc32 = Crc32OfFile(input_path, &m.input_size);
+  m.input_crc32 = detail::FileCrc32(input_path, &m.input_size);
   {
     nlohmann::ordered_json bo;
     bo["store"] = StoreFormatName(o.store);
@@ -401,7 +271,6 @@ std::string ReadTextFile(const fs::path& p) {
   s << in.rdbuf();
   return s.str();
 }
-
 
 LevelContext BuildLevelContext(const RasterSource* source, const Body& body,
                                const Mapping& mapping, const PyramidBuildOptions& o,
