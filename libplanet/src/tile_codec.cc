@@ -15,7 +15,7 @@
 #include <utility>
 
 #include "planet/raster.h"
-#include "planet/store.h"
+#include "planet/tile_codec.h"
 
 namespace planet {
 namespace {
