@@ -179,6 +179,25 @@ TEST_F(TileStreamTest, ServerErrorsNameTheUrl) {
   }
 }
 
+// Keep-alive connections the server closed while idle are replaced, however
+// many of them the pool holds.
+TEST_F(TileStreamTest, HttpReadsSurviveConnectionsTheServerClosed) {
+  testing::ServerProcess server({(dir_ / "etopo").string(), "--port", "0", "--threads", "2",
+                                 "--timeout", "1"});
+  ASSERT_GT(server.port(), 0) << server.output();
+  TileStreamer streamer(OpenHttpSource("http://127.0.0.1:" + std::to_string(server.port())),
+                        {.byte_budget = 0, .threads = 4});  // nothing cached: every Get reads
+  std::vector<TileRequest> r;
+  for (const TileKey& key : Keys(2)) r.push_back(streamer.Request(key));
+  for (TileRequest& q : r) ASSERT_TRUE(q.Wait()) << q.error();  // several connections pooled
+  std::this_thread::sleep_for(2500ms);  // the server closes them all
+  for (const TileKey& key : Keys(1)) {
+    const auto t = streamer.Get(key);
+    EXPECT_TRUE(t->present) << key.ToString();
+  }
+  EXPECT_EQ(streamer.stats().failed, 0u);
+}
+
 TEST_F(TileStreamTest, ManyThreadsOnTheSameTilesReadEachOnce) {
   auto fake = std::make_shared<FakeSource>(*store_);
   fake->delay_ms = 20;  // long enough for every thread to ask during the read

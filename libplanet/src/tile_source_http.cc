@@ -167,7 +167,9 @@ class HttpClient {
   // reason when no answer comes.
   Answer Get(const std::string& target) {
     for (int attempt = 0;; ++attempt) {
-      std::unique_ptr<Connection> c = Borrow();
+      // The retry takes a new connection: the other idle ones may be as
+      // stale as the one that failed (the server closes idle connections).
+      std::unique_ptr<Connection> c = attempt == 0 ? Borrow() : std::make_unique<Connection>(parsed_);
       const bool reused = c->open();
       try {
         if (!reused) c->Connect(options_.connect_timeout_s);
