@@ -250,20 +250,28 @@ struct TileStreamer::Core {
 
 // ---- TileRequest ----
 
+namespace {
+
+// `read(state)` under the streamer's lock, or without it once the streamer
+// is gone (its workers have stopped: nothing changes the state any more).
+template <typename F>
+auto ReadState(const std::shared_ptr<TileRequest::State>& state, F&& read) {
+  std::shared_ptr<TileStreamer::Core> core = state->core.lock();
+  if (!core) return read(*state);
+  std::lock_guard<std::mutex> lock(core->mutex);
+  return read(*state);
+}
+
+}  // namespace
+
 TileRequestStatus TileRequest::status() const {
   if (!state_) return TileRequestStatus::kCancelled;
-  std::shared_ptr<TileStreamer::Core> core = state_->core.lock();
-  if (!core) return state_->status;  // ended when the streamer went
-  std::lock_guard<std::mutex> lock(core->mutex);
-  return state_->status;
+  return ReadState(state_, [](const State& s) { return s.status; });
 }
 
 std::shared_ptr<const StreamedTile> TileRequest::tile() const {
   if (!state_) return nullptr;
-  std::shared_ptr<TileStreamer::Core> core = state_->core.lock();
-  if (!core) return state_->tile;
-  std::lock_guard<std::mutex> lock(core->mutex);
-  return state_->tile;
+  return ReadState(state_, [](const State& s) { return s.tile; });
 }
 
 std::shared_ptr<const StreamedTile> TileRequest::Wait() const {
@@ -277,10 +285,7 @@ std::shared_ptr<const StreamedTile> TileRequest::Wait() const {
 
 std::string TileRequest::error() const {
   if (!state_) return "";
-  std::shared_ptr<TileStreamer::Core> core = state_->core.lock();
-  if (!core) return state_->error;
-  std::lock_guard<std::mutex> lock(core->mutex);
-  return state_->error;
+  return ReadState(state_, [](const State& s) { return s.error; });
 }
 
 TileKey TileRequest::key() const { return state_ ? state_->key : TileKey(); }
