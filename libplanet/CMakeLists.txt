@@ -20,6 +20,8 @@ add_library(planet
   src/beneath.cc
   src/publish.cc
   src/pyramid.cc
+  src/build_setup.cc
+  src/build_record.cc
   src/build_options.cc
   src/pyramid_geometry.cc
   src/interior_store.cc

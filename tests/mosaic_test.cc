@@ -262,21 +262,93 @@ TEST_P(SeamTest, AbuttingInputsLeaveNoGapAtTheSeam) {
 INSTANTIATE_TEST_SUITE_P(Meridians, SeamTest,
                          ::testing::Values(std::pair{0.0, 10.0}, std::pair{-145.0, 80.0}));
 
-TEST_F(MosaicTest, OneInputGivesTheSingleBuildsTiles) {
+// The two BuildPyramid entry points are one build: one source is a mosaic
+// of one input, manifest (inputs and vertical datum included) and tiles
+// alike, so that `add` takes a single-source build too.
+TEST_F(MosaicTest, BothEntryPointsGiveTheSamePyramid) {
   const std::string input = Write("in.tif", -30, 40, 60, 40, 1, Plane);
+  const std::string more = Write("more.tif", 20, 30, 20, 20, 1, Plane);
   PyramidBuildOptions o = Options("single");
-  o.input_path = input;
+  o.vertical = VerticalDatum::kEllipsoid;
   const auto src = RasterSource::Open(input);
-  BuildPyramid(*src, Body(), Mapping(), o);
+  const BuildResult single = BuildPyramid(*src, Body(), Mapping(), o);
+  EXPECT_FALSE(single.already_complete);
   o.output = Path("mosaic");
-  const auto m = RasterMosaic::Open({{input}});
+  MosaicOptions mo;
+  mo.output_vertical = VerticalDatum::kEllipsoid;
+  const auto m = RasterMosaic::Open({{input, VerticalDatum::kEllipsoid}}, mo);
   const BuildResult r = BuildPyramid(*m, Body(), Mapping(), o);
   EXPECT_EQ(Tiles(Path("single")), Tiles(Path("mosaic")));
-  ASSERT_EQ(r.manifest.inputs.size(), 1u);
-  EXPECT_EQ(r.manifest.inputs[0].path, input);
-  EXPECT_EQ(r.manifest.inputs[0].order, 1);
-  EXPECT_EQ(TileStore::Open(Path("mosaic"))->manifest().inputs[0].crc32,
-            TileStore::Open(Path("single"))->manifest().input_crc32);
+  const PyramidManifest a = TileStore::Open(Path("single"))->manifest();
+  const PyramidManifest b = TileStore::Open(Path("mosaic"))->manifest();
+  EXPECT_EQ(a.ToJson(), b.ToJson());
+  ASSERT_EQ(a.inputs.size(), 1u);
+  EXPECT_EQ(a.inputs[0].path, input);
+  EXPECT_EQ(a.inputs[0].order, 1);
+  EXPECT_EQ(a.inputs[0].vertical, "ellipsoid");
+  EXPECT_EQ(a.vertical, "ellipsoid");
+  EXPECT_EQ(a.inputs[0].crc32, a.input_crc32);
+
+  // `add` to the single-source build gives the mosaic of both.
+  PyramidAddOptions ao;
+  ao.pyramid = Path("single");
+  ao.inputs = {{more, VerticalDatum::kEllipsoid}};
+  ao.threads = 2;
+  EXPECT_TRUE(AddToPyramid(ao).changed);
+  o.output = Path("both");
+  const auto both = RasterMosaic::Open(
+      {{input, VerticalDatum::kEllipsoid}, {more, VerticalDatum::kEllipsoid}}, mo);
+  BuildPyramid(*both, Body(), Mapping(), o);
+  EXPECT_EQ(Tiles(Path("single")), Tiles(Path("both")));
+  EXPECT_EQ(TileStore::Open(Path("single"))->manifest().ToJson(),
+            TileStore::Open(Path("both"))->manifest().ToJson());
+}
+
+// `add` reads the build back from the manifest's record; a record it cannot
+// read is named, not guessed at.
+TEST_F(MosaicTest, AddRefusesAnUnreadableBuildRecord) {
+  const std::string input = Write("in.tif", -30, 40, 60, 40, 1, Plane);
+  const std::string more = Write("more.tif", 20, 30, 20, 20, 1, Plane);
+  const auto src = RasterSource::Open(input);
+  BuildPyramid(*src, Body(), Mapping(), Options("p"));
+  const std::string manifest = Path("p") + "/manifest.json";
+  std::string text;
+  {
+    std::ifstream in(manifest);
+    text.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const std::string later = "\"priority\": \"later\"";
+  ASSERT_NE(text.find(later), std::string::npos);
+  text.replace(text.find(later), later.size(), "\"priority\": \"loudest\"");
+  std::ofstream(manifest) << text;
+  PyramidAddOptions ao;
+  ao.pyramid = Path("p");
+  ao.inputs = {{more}};
+  try {
+    AddToPyramid(ao);
+    FAIL() << "add took a record with an unknown priority";
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), "the build record of '" + Path("p") +
+                                         "' (manifest \"build\") is not readable: unknown "
+                                         "priority 'loudest'");
+  }
+}
+
+// A mosaic of an open source reads through it and never opens the file.
+TEST_F(MosaicTest, AMosaicOfAnOpenSourceNeverReopensIt) {
+  const std::string input = Write("in.tif", -30, 40, 60, 40, 1, Plane);
+  std::shared_ptr<const RasterSource> src = RasterSource::Open(input);
+  const auto m = RasterMosaic::Of(src, {input}, {});
+  EXPECT_EQ(m->Acquire(0).get(), src.get());
+  BuildPyramid(*m, Body(), Mapping(), Options("of"));
+  EXPECT_EQ(m->opens(), 0u);
+  EXPECT_GT(src->cache_stats().block_reads, 0u);
+  EXPECT_EQ(Tiles(Path("of")).size(), TileStore::Open(Path("of"))->manifest().total_tiles());
+  // As Open does, a datum for imagery is refused.
+  const std::string rgb = Path("rgb.tif");
+  testing::WriteTestTiff(rgb, testing::RgbTestTiff(16, 16, -30, 40, 1));
+  EXPECT_THROW(RasterMosaic::Of(RasterSource::Open(rgb), {rgb, VerticalDatum::kGeoid}, {}),
+               InputError);
 }
 
 TEST_F(MosaicTest, TilesReadOnlyTheInputsThatMeetThem) {

@@ -31,74 +31,95 @@ std::optional<MosaicPriority> ParseMosaicPriority(std::string_view name) {
 
 RasterMosaic::~RasterMosaic() = default;
 
+void RasterMosaic::AddInput(const MosaicInput& in, const RasterSpec& spec) {
+  MosaicInputInfo info;
+  info.input = in;
+  info.spec = spec;
+  const RasterSpec& s = info.spec;
+  const GeoReference& g = s.geo;
+  info.extent = Extent{g.west, g.north - s.height * g.lat_step, g.west + s.width * g.lon_step,
+                       g.north};
+  info.global = g.PeriodColumns(s.width) > 0 && info.extent.north >= 90 - 1e-9 &&
+                info.extent.south <= -90 + 1e-9;
+  info.pixel_angle = std::min(g.lat_step, g.lon_step);
+  if (!infos_.empty()) {
+    const RasterSpec& first = infos_.front().spec;
+    if (s.imagery != first.imagery) {
+      throw InputError(Quote(in.path) + " is " + (s.imagery ? "imagery" : "elevation") +
+                       " but " + Quote(first.path) + " is " +
+                       (first.imagery ? "imagery" : "elevation") +
+                       ": the inputs of a mosaic must all be of one kind");
+    }
+    if (s.channels != first.channels) {
+      throw InputError(Quote(in.path) + " has " + std::to_string(s.channels) +
+                       " channels but " + Quote(first.path) + " has " +
+                       std::to_string(first.channels) +
+                       ": the inputs of a mosaic must have the same channels");
+    }
+    if (s.imagery && s.srgb != first.srgb) {
+      throw InputError(Quote(in.path) + " and " + Quote(first.path) +
+                       " disagree on sRGB colour: the inputs of a mosaic must agree");
+    }
+  }
+  if (s.imagery && in.vertical != VerticalDatum::kUnspecified) {
+    throw InputError(Quote(in.path) + " is imagery: a vertical datum applies to elevation only");
+  }
+  infos_.push_back(std::move(info));
+}
+
+void RasterMosaic::Finish() {
+  bool needs_geoid = false;
+  for (const MosaicInputInfo& info : infos_) {
+    needs_geoid = needs_geoid || VerticalShiftSign(info.input.vertical, options_.output_vertical) != 0;
+  }
+  if (needs_geoid) {
+    if (options_.geoid_path.empty()) {
+      throw InputError(std::string("converting heights to the ") +
+                       VerticalDatumName(options_.output_vertical) +
+                       " datum needs a geoid grid (MosaicOptions::geoid_path)");
+    }
+    geoid_ = GeoidGrid::Open(options_.geoid_path);
+  }
+  // Ranks: by_priority_ lists inputs from the winner down.
+  const std::size_t n = infos_.size();
+  by_priority_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) by_priority_[i] = n - 1 - i;  // later first
+  if (options_.priority == MosaicPriority::kResolution) {
+    std::stable_sort(by_priority_.begin(), by_priority_.end(), [&](std::size_t a, std::size_t b) {
+      return infos_[a].pixel_angle < infos_[b].pixel_angle;
+    });
+  }
+  rank_.resize(n);
+  for (std::size_t r = 0; r < n; ++r) rank_[by_priority_[r]] = r;
+  closed_stats_.resize(n);
+}
+
 std::unique_ptr<RasterMosaic> RasterMosaic::Open(const std::vector<MosaicInput>& inputs,
                                                  const MosaicOptions& options) {
   if (inputs.empty()) throw std::invalid_argument("a mosaic needs at least one input");
   std::unique_ptr<RasterMosaic> m(new RasterMosaic());
   m->options_ = options;
   m->options_.max_open = std::max<std::size_t>(1, options.max_open);
-  bool needs_geoid = false;
-  for (std::size_t i = 0; i < inputs.size(); ++i) {
-    const MosaicInput& in = inputs[i];
+  for (const MosaicInput& in : inputs) {
     RasterOpenOptions ro = options.raster;
     ro.cache_bytes = std::size_t(1) << 20;  // the spec only: no pixels are read
-    std::unique_ptr<RasterSource> source = RasterSource::Open(in.path, ro);
-    MosaicInputInfo info;
-    info.input = in;
-    info.spec = source->spec();
-    const RasterSpec& s = info.spec;
-    const GeoReference& g = s.geo;
-    info.extent = Extent{g.west, g.north - s.height * g.lat_step, g.west + s.width * g.lon_step,
-                         g.north};
-    info.global = g.PeriodColumns(s.width) > 0 && info.extent.north >= 90 - 1e-9 &&
-                  info.extent.south <= -90 + 1e-9;
-    info.pixel_angle = std::min(g.lat_step, g.lon_step);
-    if (i > 0) {
-      const RasterSpec& first = m->infos_.front().spec;
-      if (s.imagery != first.imagery) {
-        throw InputError(Quote(in.path) + " is " + (s.imagery ? "imagery" : "elevation") +
-                         " but " + Quote(first.path) + " is " +
-                         (first.imagery ? "imagery" : "elevation") +
-                         ": the inputs of a mosaic must all be of one kind");
-      }
-      if (s.channels != first.channels) {
-        throw InputError(Quote(in.path) + " has " + std::to_string(s.channels) +
-                         " channels but " + Quote(first.path) + " has " +
-                         std::to_string(first.channels) +
-                         ": the inputs of a mosaic must have the same channels");
-      }
-      if (s.imagery && s.srgb != first.srgb) {
-        throw InputError(Quote(in.path) + " and " + Quote(first.path) +
-                         " disagree on sRGB colour: the inputs of a mosaic must agree");
-      }
-    }
-    if (s.imagery && in.vertical != VerticalDatum::kUnspecified) {
-      throw InputError(Quote(in.path) + " is imagery: a vertical datum applies to elevation only");
-    }
-    needs_geoid = needs_geoid || VerticalShiftSign(in.vertical, options.output_vertical) != 0;
-    m->infos_.push_back(std::move(info));
+    m->AddInput(in, RasterSource::Open(in.path, ro)->spec());
   }
-  if (needs_geoid) {
-    if (options.geoid_path.empty()) {
-      throw InputError(std::string("converting heights to the ") +
-                       VerticalDatumName(options.output_vertical) +
-                       " datum needs a geoid grid (MosaicOptions::geoid_path)");
-    }
-    m->geoid_ = GeoidGrid::Open(options.geoid_path);
-  }
-  // Ranks: by_priority_ lists inputs from the winner down.
-  const std::size_t n = inputs.size();
-  m->by_priority_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) m->by_priority_[i] = n - 1 - i;  // later first
-  if (options.priority == MosaicPriority::kResolution) {
-    std::stable_sort(m->by_priority_.begin(), m->by_priority_.end(),
-                     [&](std::size_t a, std::size_t b) {
-                       return m->infos_[a].pixel_angle < m->infos_[b].pixel_angle;
-                     });
-  }
-  m->rank_.resize(n);
-  for (std::size_t r = 0; r < n; ++r) m->rank_[m->by_priority_[r]] = r;
-  m->closed_stats_.resize(n);
+  m->Finish();
+  return m;
+}
+
+std::unique_ptr<RasterMosaic> RasterMosaic::Of(std::shared_ptr<const RasterSource> source,
+                                               const MosaicInput& input,
+                                               const MosaicOptions& options) {
+  std::unique_ptr<RasterMosaic> m(new RasterMosaic());
+  m->options_ = options;
+  m->options_.max_open = std::max<std::size_t>(1, options.max_open);
+  m->AddInput(input, source->spec());
+  m->Finish();
+  // Open from the start, and never closed: the only input, within max_open.
+  m->open_.emplace_back(0, std::move(source));
+  m->peak_open_ = 1;
   return m;
 }
 

@@ -18,7 +18,6 @@
 #include <fstream>
 #include <limits>
 #include <mutex>
-#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <tuple>
@@ -28,6 +27,7 @@
 #include "planet/image_io.h"
 #include "mip.h"
 #include "parallel.h"
+#include "build_record.h"
 #include "pyramid_build.h"
 #include "pyramid_sample.h"
 #include "srgb.h"
@@ -197,74 +197,6 @@ std::string StagingPath(const std::string& output) { return output + ".partial";
 
 namespace detail {
 
-BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapping& mapping,
-                        const PyramidBuildOptions& o) {
-  const RasterSpec& spec = source.spec();
-  if (!o.imagery && spec.channels != 1) {
-    throw InputError("'" + spec.path + "' has " + std::to_string(spec.channels) +
-                     " channels; elevation needs one (use PyramidBuildOptions::imagery for colour)");
-  }
-  if (o.imagery && !spec.imagery) {
-    throw InputError("'" + spec.path + "' is not 8-bit imagery");
-  }
-  BuildSetup setup;
-  setup.format = o.tile_format();
-  const int n = setup.format.layout.tile_size, b = setup.format.layout.border;
-  setup.channels = o.imagery ? spec.channels : 1;
-  setup.alpha = o.imagery && spec.has_alpha();
-
-  const GeoReference& geo = spec.geo;
-  Extent extent{geo.west, geo.north - spec.height * geo.lat_step,
-                geo.west + spec.width * geo.lon_step, geo.north};
-  const bool global =
-      geo.PeriodColumns(spec.width) > 0 && extent.north >= 90 - 1e-9 && extent.south <= -90 + 1e-9;
-  setup.chosen_level = !o.max_level;
-  const int max_level = o.max_level ? *o.max_level : ChooseMaxLevel(geo, mapping, n);
-  setup.max_level = max_level;
-  setup.tiles = PyramidTiles(body, mapping, extent, global, max_level);
-
-  PyramidManifest& m = setup.manifest;
-  m.body = body.ToString();
-  m.mapping = mapping.info().name;
-  if (mapping.info().has_param) m.mapping_param = mapping.param();
-  m.format = setup.format;
-  m.min_level = 0;
-  m.max_level = max_level;
-  m.kind = o.imagery ? "imagery" : "elevation";
-  m.srgb = o.imagery && spec.srgb;
-  m.value_min = m.value_max = std::numeric_limits<double>::quiet_NaN();
-  m.west = extent.west;
-  m.south = extent.south;
-  m.east = extent.east;
-  m.north = extent.north;
-  m.global = global;
-  for (int l = 0; l <= max_level; ++l) m.levels.push_back({l, setup.tiles[l].size()});
-  const std::string input_path = o.input_path.empty() ? spec.path : o.input_path;
-  m.input_name = fs::path(input_path).filename().string();
-  m.input_crc32 = detail::FileCrc32(input_path, &m.input_size);
-  {
-    nlohmann::ordered_json bo;
-    bo["store"] = StoreFormatName(o.store);
-    bo["filter"] = ResampleFilterName(o.resample.filter);
-    bo["max_supersample"] = o.resample.max_supersample;
-    bo["max_coordinate_error"] = o.resample.max_coordinate_error;
-    bo["linear_light"] = m.srgb;
-    bo["input_crc32"] = m.input_crc32;
-    bo["input_size"] = m.input_size;
-    bo["body"] = m.body;
-    bo["mapping"] = mapping.ToString();
-    bo["tile_size"] = n;
-    bo["border"] = b;
-    bo["max_level"] = max_level;
-    bo["data_type"] = TileDataTypeName(setup.format.type);
-    bo["encoding"] = TileEncodingName(setup.format.encoding);
-    bo["scale"] = setup.format.scale;
-    bo["offset"] = setup.format.offset;
-    m.build_options = bo.dump();
-  }
-  return setup;
-}
-
 std::string ReadTextFile(const fs::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream s;
@@ -272,13 +204,12 @@ std::string ReadTextFile(const fs::path& p) {
   return s.str();
 }
 
-LevelContext BuildLevelContext(const RasterSource* source, const Body& body,
-                               const Mapping& mapping, const PyramidBuildOptions& o,
-                               const BuildSetup& setup, TileWriter& writer,
-                               const fs::path& temp_dir) {
+LevelContext BuildLevelContext(const Body& body, const Mapping& mapping,
+                               const PyramidBuildOptions& o, const BuildSetup& setup,
+                               TileWriter& writer, const fs::path& temp_dir) {
   LevelContext context;
-  context.source = source;
-  context.resample_tile = setup.resample_tile;
+  context.mosaic = setup.mosaic;
+  context.index = setup.index.get();
   context.body = &body;
   context.mapping = &mapping;
   context.resample = o.resample;
@@ -302,6 +233,30 @@ LevelLoop::LevelLoop(LevelContext context, std::uint64_t to_resample, std::uint6
     : c_(std::move(context)), clocks_(std::make_shared<Clocks>()) {
   progress_.to_resample = to_resample;
   progress_.total = to_store;
+}
+
+void LevelLoop::ResampleInterior(const TileKey& key, std::span<const PixelRect> rects,
+                                 float* out) const {
+  const int n = c_.format.layout.tile_size;
+  const double step = 1.0 / (static_cast<double>(n) * key.tiles_per_side());
+  const FaceGrid grid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
+  ResampleOptions one_thread = c_.resample;
+  one_thread.threads = 1;
+  const std::vector<std::size_t> inputs = c_.index->InputsOf(key);
+  ResampleMosaic(*c_.mosaic, inputs, *c_.body, *c_.mapping, grid, one_thread, out, rects);
+}
+
+bool LevelLoop::KnownInterior(const TileKey& key, float* out) const {
+  if (!c_.known) return false;
+  const auto& changed = (*c_.known->changed)[key.level()];
+  if (std::binary_search(changed.begin(), changed.end(), key)) return false;
+  const std::optional<TileImage> img = c_.known->store->ReadTile(key);
+  if (!img) {
+    throw InputError("'" + c_.known->name + "' lacks tile " + key.ToString() +
+                     " (not a complete pyramid: verify it)");
+  }
+  InteriorFromTile(c_.format, c_.channels, c_.srgb, *img, out);
+  return true;
 }
 
 BuildTimings LevelLoop::timings() const {
@@ -377,12 +332,6 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
   // The pixels of a tile's interior that neighbours' borders copy (its
   // edge strips), as rectangles of its grid.
   const PixelRect edge_rects[] = {{0, 0, n, b}, {0, n - b, n, n}, {0, b, b, n - b}, {n - b, b, n, n - b}};
-  auto tile_grid = [&](const TileKey& key) {
-    const double step = 1.0 / (static_cast<double>(n) * key.tiles_per_side());
-    return FaceGrid{key.face(), key.x() * n * step, key.y() * n * step, step, n, n};
-  };
-  ResampleOptions one_thread = c_.resample;
-  one_thread.threads = 1;
   // A resume: the interior of a complete staged float32 tile, decoded into
   // s.interior; false where there is none or it does not decode.
   auto staged_interior = [&](const TileKey& key, Scratch& s) {
@@ -416,16 +365,11 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
       Scratch& s = scratch[w];
       const TileKey& key = keys[k];
       const auto t0 = Clock::now();
-      if (c_.known_interior && c_.known_interior(key, s.interior.data())) {
+      if (KnownInterior(key, s.interior.data())) {
         // kept as it is (add): the interior is known
       } else if (!staged_interior(key, s)) {
         if (lossless && writer.Has(key)) rewrite[k] = 1;  // unreadable: make it again
-        if (c_.resample_tile) {
-          c_.resample_tile(key, tile_grid(key), edge_rects, s.interior.data());
-        } else {
-          ResamplePixels(*c_.source, *c_.body, *c_.mapping, tile_grid(key), one_thread, edge_rects,
-                         s.interior.data());
-        }
+        ResampleInterior(key, edge_rects, s.interior.data());
       }
       edge_layout.Pack(s.interior.data(), s.edges.data());
       // What borders copy: the edge strips as stored.
@@ -480,15 +424,10 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
       auto t0 = Clock::now();
       if (resampled) {
         // A halo tile nothing needs beyond its edge strips is not resampled.
-        if (needed && c_.known_interior && c_.known_interior(key, s.interior.data())) {
+        if (needed && KnownInterior(key, s.interior.data())) {
           // kept as it is (add): the interior is known
         } else if (needed && (rewrite[k] || !staged_interior(key, s))) {
-          if (c_.resample_tile) {
-            c_.resample_tile(key, tile_grid(key), {}, s.interior.data());
-          } else {
-            Resample(*c_.source, *c_.body, *c_.mapping, tile_grid(key), one_thread,
-                     s.interior.data());
-          }
+          ResampleInterior(key, {}, s.interior.data());
           round_to_stored(s.interior);
           clk.resample.Add(t0);
         }
@@ -597,13 +536,13 @@ std::unique_ptr<InteriorStore> LevelLoop::Run(const std::vector<LevelWork>& leve
     }
     if (parents) {
       std::tie(interiors, edges) = parents->Finish(scratch.front().edges);
-      if (c_.known_interior) {
+      if (c_.known) {
         // Tiles whose interiors are known (add): those, not what their
         // children here (some, or none) would assemble.
         const std::vector<TileKey>& up = *levels[li + 1].keys;
         ParallelFor(up.size(), threads, [&](std::size_t k, int w) {
           Scratch& s = scratch[w];
-          if (!c_.known_interior(up[k], s.interior.data())) return;
+          if (!KnownInterior(up[k], s.interior.data())) return;
           interiors->Write(k, s.interior.data());
           edge_layout.Pack(s.interior.data(), s.edges.data());
           edges->Write(k, s.edges.data());
@@ -673,17 +612,26 @@ double FinishPyramid(PyramidManifest& m, TileWriter& writer,
 
 BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Mapping& mapping,
                          const PyramidBuildOptions& o) {
-  const auto start = Clock::now();
   o.Validate();
-  detail::BuildSetup setup = detail::PrepareBuild(source, body, mapping, o);
-  return detail::RunBuild(&source, body, mapping, o, std::move(setup), start);
+  // A mosaic of the one source, read through it (not owned: the caller's).
+  MosaicInput input{o.input_path.empty() ? source.spec().path : o.input_path, o.vertical};
+  MosaicOptions mo;
+  mo.output_vertical = o.vertical;
+  if (source.spec().geo.crs == "RasterOpenOptions::extent") {
+    const RasterSpec& s = source.spec();
+    mo.raster.extent = Extent{s.geo.west, s.geo.north - s.height * s.geo.lat_step,
+                              s.geo.west + s.width * s.geo.lon_step, s.geo.north};
+  }
+  const std::unique_ptr<RasterMosaic> mosaic = RasterMosaic::Of(
+      std::shared_ptr<const RasterSource>(std::shared_ptr<void>(), &source), input, mo);
+  return BuildPyramid(*mosaic, body, mapping, o);
 }
 
 namespace detail {
 
-BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping& mapping,
-                     const PyramidBuildOptions& o, BuildSetup setup, Clock::time_point start) {
-  if (o.partition) return detail::BuildPartition(source, body, mapping, o, std::move(setup), start);
+BuildResult RunBuild(const Body& body, const Mapping& mapping, const PyramidBuildOptions& o,
+                     BuildSetup setup, Clock::time_point start) {
+  if (o.partition) return detail::BuildPartition(body, mapping, o, std::move(setup), start);
 
   BuildResult result;
   result.chosen_level = setup.chosen_level;
@@ -712,8 +660,7 @@ BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping
         throw std::invalid_argument("PyramidBuildOptions::resume: '" + o.output + "' exists but is not a pyramid (" +
                                     e.what() + ")");
       }
-      if (nlohmann::json::parse(existing->manifest().build_options) !=
-          nlohmann::json::parse(m.build_options)) {
+      if (!detail::SameBuild(existing->manifest().build_options, m.build_options)) {
         throw std::invalid_argument("PyramidBuildOptions::resume: '" + o.output +
                                     "' was built from another input or with other options");
       }
@@ -744,13 +691,7 @@ BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping
   } else if (staging_exists) {
     if (o.resume) {
       const std::string saved = detail::ReadTextFile(staging / detail::kBuildOptionsName);
-      bool same = false;
-      try {
-        same = nlohmann::json::parse(saved) == nlohmann::json::parse(m.build_options);
-      } catch (const nlohmann::json::exception&) {
-        same = false;
-      }
-      if (!same) {
+      if (!detail::SameBuild(saved, m.build_options)) {
         throw std::invalid_argument("PyramidBuildOptions::resume: the interrupted build in '" + staging.string() +
                                     "' used another input or other options (use "
                                     "PyramidBuildOptions::force to start over)");
@@ -777,7 +718,7 @@ BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping
   auto writer = TileWriter::Create(o.store, setup.format, staging.string(), o.resume);
 
   detail::LevelLoop loop(
-      detail::BuildLevelContext(source, body, mapping, o, setup, *writer, staging),
+      detail::BuildLevelContext(body, mapping, o, setup, *writer, staging),
       tiles[max_level].size(), m.total_tiles());
   std::vector<detail::LevelWork> levels;
   for (int level = max_level; level >= 0; --level) levels.push_back({level, &tiles[level], {}});
@@ -795,12 +736,12 @@ BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping
     // wrong nodata value, or a file of NaNs) helps no one.
     writer.reset();
     fs::remove_all(staging);
-    if (!source) {
+    if (setup.mosaic->size() > 1) {
       throw InputError("every pixel of every input is no data (" +
                        std::to_string(m.inputs.size()) +
                        " inputs): the pyramid would hold nothing");
     }
-    const RasterSpec& spec = source->spec();
+    const RasterSpec& spec = setup.mosaic->info(0).spec;
     std::string nodata;
     if (spec.nodata) {
       char text[64];

@@ -9,11 +9,13 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "planet/mosaic.h"
 #include "planet/pyramid.h"
 #include "planet/store.h"
 
@@ -24,8 +26,10 @@ namespace planet::detail {
 inline constexpr const char* kBuildOptionsName = "build.json";
 
 /// Everything a build derives from its input and options before any tile is
-/// made.
+/// made (PrepareBuild).
 struct BuildSetup {
+  const RasterMosaic* mosaic = nullptr;       ///< the input (one raster: a mosaic of one)
+  std::shared_ptr<const MosaicTileIndex> index;  ///< the inputs meeting each deepest-level tile
   TileFormat format;                          ///< every tile's format
   int channels = 1;                           ///< interior channels (imagery: the input's 1..4)
   bool alpha = false;                         ///< imagery whose last channel is alpha
@@ -33,11 +37,6 @@ struct BuildSetup {
   std::vector<std::vector<TileKey>> tiles;    ///< PyramidTiles: tiles[l] sorted by id
   PyramidManifest manifest;                   ///< all but the value range
   bool chosen_level = false;                  ///< L chosen by ChooseMaxLevel
-  /// Set: what resamples a deepest-level tile's interior (a mosaic's)
-  /// instead of Resample of the source: the pixels of `rects` (all when
-  /// empty) of the tile's grid, each with the value the whole tile gives it.
-  std::function<void(const TileKey&, const FaceGrid&, std::span<const PixelRect>, float*)>
-      resample_tile;
 };
 
 /// The CRC-32 (8 hex digits) and size of the file at `path`. Throws
@@ -45,16 +44,16 @@ struct BuildSetup {
 std::string FileCrc32(const std::string& path, std::uint64_t* size);
 
 /// BuildPyramid after PrepareBuild: the staging, resume and level loop of a
-/// single-process build, or BuildPartition. `source` may be null when
-/// setup.resample_tile is set.
-BuildResult RunBuild(const RasterSource* source, const Body& body, const Mapping& mapping,
-                     const PyramidBuildOptions& options, BuildSetup setup,
-                     std::chrono::steady_clock::time_point start);
+/// single-process build, or BuildPartition.
+BuildResult RunBuild(const Body& body, const Mapping& mapping, const PyramidBuildOptions& options,
+                     BuildSetup setup, std::chrono::steady_clock::time_point start);
 
 /// Checks the input against the options (channels, kind) and derives the
-/// build's tiles and manifest (with the input's CRC-32). Throws InputError
-/// for an input that does not fit the options.
-BuildSetup PrepareBuild(const RasterSource& source, const Body& body, const Mapping& mapping,
+/// build's tiles (MosaicTileIndex) and manifest: every input with its size
+/// and CRC-32, the coverage, and the build record (build_record.h). Throws
+/// InputError for an input that does not fit the options or cannot be
+/// read. `mosaic` must outlive the setup.
+BuildSetup PrepareBuild(const RasterMosaic& mosaic, const Body& body, const Mapping& mapping,
                         const PyramidBuildOptions& options);
 
 /// The interiors of one level: `count` slots of `floats` each, in memory or,
@@ -101,10 +100,23 @@ struct LevelWork {
   bool stores(std::size_t k) const { return store.empty() || store[k] != 0; }
 };
 
+/// Tiles whose interiors are known already (`add`): every tile of `store`
+/// but those in `changed` (per level, sorted) holds the interior the build
+/// would give it, so the loop decodes it (InteriorFromTile) instead of
+/// resampling or assembling it.
+struct KnownInteriors {
+  const TileStore* store = nullptr;
+  const std::vector<std::vector<TileKey>>* changed = nullptr;
+  std::string name;  ///< the pyramid, for errors
+};
+
 /// What the level loop works with.
 struct LevelContext {
-  const RasterSource* source = nullptr;  ///< the input; null when the loop starts from interiors
-  const Body* body = nullptr;            ///< with source: the body and mapping resampled onto
+  /// The input, and the inputs meeting each deepest-level tile; null when
+  /// the loop starts from interiors (a merge).
+  const RasterMosaic* mosaic = nullptr;
+  const MosaicTileIndex* index = nullptr;
+  const Body* body = nullptr;            ///< with mosaic: the body and mapping resampled onto
   const Mapping* mapping = nullptr;
   ResampleOptions resample;              ///< `threads` ignored (one per tile)
   TileFormat format;
@@ -116,23 +128,16 @@ struct LevelContext {
   std::size_t memory_budget = 0;         ///< per level, bytes (InteriorStore)
   std::filesystem::path temp_dir;        ///< for interiors past the budget
   std::function<void(const BuildProgress&)> progress;  ///< may be empty
-  /// Set: resamples deepest-level pixels instead of Resample(source) (see
-  /// BuildSetup::resample_tile).
-  std::function<void(const TileKey&, const FaceGrid&, std::span<const PixelRect>, float*)>
-      resample_tile;
-  /// Set: gives the interior of a tile that is known already (true) instead
-  /// of resampling or assembling it (false: compute it). `add` uses it for
-  /// the tiles its new inputs leave unchanged.
-  std::function<bool(const TileKey&, float*)> known_interior;
+  std::optional<KnownInteriors> known;   ///< set: `add`'s unchanged tiles
 };
 
-/// The level loop's context for building `setup` from `source` with the
-/// options `o` (single build and partitions alike): tiles go to `writer`,
-/// interiors past `o.memory_budget` to a temporary file in `temp_dir`.
-LevelContext BuildLevelContext(const RasterSource* source, const Body& body,
-                               const Mapping& mapping, const PyramidBuildOptions& o,
-                               const BuildSetup& setup, TileWriter& writer,
-                               const std::filesystem::path& temp_dir);
+/// The level loop's context for building `setup` (its mosaic, which may be
+/// null for a merge) with the options `o` (single build, partitions and
+/// add alike): tiles go to `writer`, interiors past `o.memory_budget` to a
+/// temporary file in `temp_dir`.
+LevelContext BuildLevelContext(const Body& body, const Mapping& mapping,
+                               const PyramidBuildOptions& o, const BuildSetup& setup,
+                               TileWriter& writer, const std::filesystem::path& temp_dir);
 
 /// The level loop (pyramid.h's header comment, steps 2 to 5). A resampled
 /// first level gets every tile's edge strips first (ResamplePixels; float32
@@ -168,6 +173,11 @@ class LevelLoop {
 
  private:
   struct Clocks;
+  // Resamples the pixels of `rects` (all when empty) of `key`'s interior
+  // from the inputs meeting it, each with the value the whole tile gives it.
+  void ResampleInterior(const TileKey& key, std::span<const PixelRect> rects, float* out) const;
+  // Whether `key`'s interior is known (c_.known), then decoded into `out`.
+  bool KnownInterior(const TileKey& key, float* out) const;
   LevelContext c_;
   BuildProgress progress_;
   std::vector<std::pair<TileKey, TileValueRange>> ranges_;
@@ -204,7 +214,7 @@ double FinishPyramid(PyramidManifest& manifest, TileWriter& writer,
 /// Builds partition `options.partition` of the build `setup` describes
 /// (pyramid_partition.cc); BuildPyramid's partitioned path. `start` is when
 /// BuildPyramid began.
-BuildResult BuildPartition(const RasterSource* source, const Body& body, const Mapping& mapping,
+BuildResult BuildPartition(const Body& body, const Mapping& mapping,
                            const PyramidBuildOptions& options, BuildSetup setup,
                            std::chrono::steady_clock::time_point start);
 

@@ -6,11 +6,11 @@
 #include <cstring>
 #include <filesystem>
 #include <limits>
-#include <nlohmann/json.hpp>
 #include <unordered_map>
 #include <unordered_set>
 
 #include "planet/pyramid.h"
+#include "build_record.h"
 #include "pyramid_build.h"
 
 namespace planet {
@@ -18,105 +18,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
-using ordered_json = nlohmann::ordered_json;
-
-struct MosaicSetup {
-  detail::BuildSetup setup;
-  std::shared_ptr<const MosaicTileIndex> index;
-};
-
-// PrepareBuild for a mosaic (see BuildPyramid(const RasterMosaic&, ...)).
-MosaicSetup PrepareMosaicBuild(const RasterMosaic& mosaic, const Body& body,
-                               const Mapping& mapping, const PyramidBuildOptions& o) {
-  const int n = o.layout.tile_size;
-  const int level =
-      o.max_level ? *o.max_level : ChooseMaxLevel(mosaic.info(mosaic.finest()).spec.geo, mapping, n);
-  PyramidBuildOptions po = o;
-  po.max_level = level;
-  po.input_path = mosaic.info(0).input.path;
-  MosaicSetup r;
-  {
-    const std::shared_ptr<const RasterSource> first = mosaic.Acquire(0);
-    r.setup = detail::PrepareBuild(*first, body, mapping, po);
-  }
-  detail::BuildSetup& setup = r.setup;
-  setup.chosen_level = !o.max_level;
-  r.index = std::make_shared<const MosaicTileIndex>(mosaic, body, mapping, level);
-  setup.tiles = r.index->AllTiles();
-
-  PyramidManifest& m = setup.manifest;
-  m.levels.clear();
-  for (int l = 0; l <= level; ++l) m.levels.push_back({l, setup.tiles[l].size()});
-  // Coverage: the inputs' bounding box (informational; a reader lists the
-  // tiles from `inputs`).
-  m.global = false;
-  m.west = m.south = std::numeric_limits<double>::infinity();
-  m.east = m.north = -m.west;
-  ordered_json inputs = ordered_json::array();
-  for (std::size_t i = 0; i < mosaic.size(); ++i) {
-    const MosaicInputInfo& info = mosaic.info(i);
-    ManifestInput in;
-    in.path = info.input.path;
-    in.order = static_cast<int>(i) + 1;
-    if (i == 0) {
-      in.size = m.input_size;
-      in.crc32 = m.input_crc32;
-    } else {
-      in.crc32 = detail::FileCrc32(in.path, &in.size);
-    }
-    in.vertical = VerticalDatumName(info.input.vertical);
-    in.global = info.global;
-    in.west = info.extent.west;
-    in.south = info.extent.south;
-    in.east = info.extent.east;
-    in.north = info.extent.north;
-    m.global = m.global || info.global;
-    m.west = std::min(m.west, in.west);
-    m.south = std::min(m.south, in.south);
-    m.east = std::max(m.east, in.east);
-    m.north = std::max(m.north, in.north);
-    inputs.push_back({{"crc32", in.crc32}, {"size", in.size}, {"vertical", in.vertical}});
-    m.inputs.push_back(std::move(in));
-  }
-  if (m.global) {  // the coverage of the first global input
-    for (const ManifestInput& in : m.inputs) {
-      if (!in.global) continue;
-      m.west = in.west;
-      m.south = in.south;
-      m.east = in.east;
-      m.north = in.north;
-      break;
-    }
-  } else if (m.east - m.west > 360) {
-    m.east = m.west + 360;
-  }
-  m.vertical = mosaic.imagery() ? "unspecified" : VerticalDatumName(mosaic.options().output_vertical);
-  if (const GeoidGrid* g = mosaic.geoid()) {
-    m.geoid_path = mosaic.options().geoid_path;
-    m.geoid_crc32 = detail::FileCrc32(g->path(), &m.geoid_size);
-  }
-  ordered_json bo = ordered_json::parse(m.build_options);
-  bo["max_level_chosen"] = setup.chosen_level;
-  bo["priority"] = MosaicPriorityName(mosaic.options().priority);
-  bo["output_vertical"] = m.vertical;
-  bo["geoid_crc32"] = m.geoid_crc32;
-  bo["inputs"] = inputs;
-  if (const auto& e = mosaic.options().raster.extent) {
-    bo["extent"] = {e->west, e->south, e->east, e->north};
-  }
-  m.build_options = bo.dump();
-
-  const std::shared_ptr<const MosaicTileIndex> index = r.index;
-  ResampleOptions ro = o.resample;
-  ro.threads = 1;
-  setup.resample_tile = [&mosaic, &body, &mapping, index, ro](
-                            const TileKey& key, const FaceGrid& grid,
-                            std::span<const PixelRect> rects, float* out) {
-    const std::vector<std::size_t> meeting = index->InputsOf(key);
-    ResampleMosaic(mosaic, meeting, body, mapping, grid, ro, out, rects);
-  };
-  return r;
-}
 
 // The tiles whose interiors the border of `tile` copies (BorderSourcePixel
 // over its border pixels), memoised.
@@ -161,10 +62,7 @@ BuildResult BuildPyramid(const RasterMosaic& mosaic, const Body& body, const Map
                          const PyramidBuildOptions& o) {
   const auto start = Clock::now();
   o.Validate();
-  MosaicSetup ms = PrepareMosaicBuild(mosaic, body, mapping, o);
-  // One input: its errors say what a single input's do.
-  const std::shared_ptr<const RasterSource> only = mosaic.size() == 1 ? mosaic.Acquire(0) : nullptr;
-  return detail::RunBuild(only.get(), body, mapping, o, std::move(ms.setup), start);
+  return detail::RunBuild(body, mapping, o, detail::PrepareBuild(mosaic, body, mapping, o), start);
 }
 
 AddResult AddToPyramid(const PyramidAddOptions& o) {
@@ -177,7 +75,7 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
                                 "' lists no inputs (it was built before mosaics): build it again "
                                 "with planet-tile build to add to it");
   }
-  const nlohmann::json bo = nlohmann::json::parse(old.build_options);
+  const detail::BuildRecord record = detail::BuildRecord::Parse(old.build_options, o.pyramid);
 
   // The recorded inputs must still be there as they were.
   for (const ManifestInput& in : old.inputs) {
@@ -222,43 +120,22 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
   // The build's options as recorded.
   const Body body = old.GetBody();
   const Mapping mapping = old.GetMapping();
-  MosaicOptions mo;
+  const bool imagery = old.kind == "imagery";
+  MosaicOptions mo = record.mosaic_options(imagery);
   mo.raster.cache_bytes = o.cache_bytes;
-  mo.raster.imagery = old.kind == "imagery";
-  mo.raster.linear_light = bo.value("linear_light", false);
-  if (bo.contains("extent")) {
-    const auto& e = bo["extent"];
-    mo.raster.extent = Extent{e.at(0).get<double>(), e.at(1).get<double>(), e.at(2).get<double>(),
-                              e.at(3).get<double>()};
-  }
-  mo.priority = ParseMosaicPriority(bo.value("priority", "later")).value_or(MosaicPriority::kLater);
   mo.max_open = o.max_open;
-  mo.output_vertical = ParseVerticalDatum(old.vertical).value_or(VerticalDatum::kUnspecified);
   mo.geoid_path = old.geoid_path;
   const std::unique_ptr<RasterMosaic> mosaic = RasterMosaic::Open(all, mo);
 
-  PyramidBuildOptions po;
+  PyramidBuildOptions po = record.build_options();
   po.output = o.pyramid;
   po.store = store->format();
-  po.layout = old.format.layout;
-  if (!bo.value("max_level_chosen", true)) po.max_level = old.max_level;
-  po.imagery = old.kind == "imagery";
-  po.elevation_type = po.imagery ? TileDataType::kFloat32 : old.format.type;
-  po.encoding = old.format.encoding;
-  po.scale = old.format.scale;
-  po.offset = old.format.offset;
-  const auto filter = ParseResampleFilter(bo.value("filter", "bilinear"));
-  po.resample.filter = filter.value_or(ResampleFilter::kBilinear);
-  po.resample.max_supersample = bo.value("max_supersample", po.resample.max_supersample);
-  po.resample.max_coordinate_error =
-      bo.value("max_coordinate_error", po.resample.max_coordinate_error);
   po.threads = o.threads;
   po.memory_budget = o.memory_budget;
   po.progress = o.progress;
   po.force = true;  // the result replaces the pyramid
   po.Validate();
-  MosaicSetup ms = PrepareMosaicBuild(*mosaic, body, mapping, po);
-  detail::BuildSetup& setup = ms.setup;
+  detail::BuildSetup setup = detail::PrepareBuild(*mosaic, body, mapping, po);
   PyramidManifest& m = setup.manifest;
   for (std::size_t i = 0; i < old_count; ++i) {
     if (m.inputs[i].crc32 != old.inputs[i].crc32) {
@@ -277,7 +154,7 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
   if (max_level != old.max_level) {
     // Every tile changes: build the whole pyramid again.
     result.full_rebuild = true;
-    BuildResult br = detail::RunBuild(nullptr, body, mapping, po, std::move(setup), start);
+    BuildResult br = detail::RunBuild(body, mapping, po, std::move(setup), start);
     result.manifest = br.manifest;
     result.resampled = br.manifest.levels.back().tiles;
     result.tiles_written = br.tiles_written;
@@ -297,7 +174,7 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
   if (lossless) {
     std::vector<TileKey> deep;
     for (std::size_t i = old_count; i < all.size(); ++i) {
-      const auto& t = ms.index->TilesOf(i)[max_level];
+      const auto& t = setup.index->TilesOf(i)[max_level];
       deep.insert(deep.end(), t.begin(), t.end());
     }
     changed[max_level] = SortedUnique(std::move(deep));
@@ -355,21 +232,10 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
   fs::create_directories(staging);
   auto writer = TileWriter::Create(po.store, format, staging.string(), false);
   const TileStore& old_store = *store;
-  const int channels = setup.channels;
 
   detail::LevelContext context =
-      detail::BuildLevelContext(nullptr, body, mapping, po, setup, *writer, staging);
-  const bool srgb = context.srgb;
-  context.known_interior = [&](const TileKey& key, float* interior) {
-    if (Contains(changed[key.level()], key)) return false;
-    const std::optional<TileImage> img = old_store.ReadTile(key);
-    if (!img) {
-      throw InputError("'" + o.pyramid + "' lacks tile " + key.ToString() +
-                       " (not a complete pyramid: verify it)");
-    }
-    detail::InteriorFromTile(format, channels, srgb, *img, interior);
-    return true;
-  };
+      detail::BuildLevelContext(body, mapping, po, setup, *writer, staging);
+  context.known = detail::KnownInteriors{&old_store, &changed, o.pyramid};
   std::uint64_t to_store = 0;
   std::vector<detail::LevelWork> levels;
   for (int l = max_level; l >= 0; --l) {

@@ -33,6 +33,7 @@
 #include "planet/raster.h"
 #include "atomic_file.h"
 #include "parallel.h"
+#include "build_record.h"
 #include "pyramid_build.h"
 
 namespace planet {
@@ -298,16 +299,8 @@ void LoadRanges(const fs::path& path, std::vector<std::pair<TileKey, TileValueRa
 void CheckStagedOptions(const fs::path& staging, const std::string& build_options,
                         const std::string& output) {
   const fs::path path = staging / detail::kBuildOptionsName;
-  auto same = [&] {
-    try {
-      return nlohmann::json::parse(detail::ReadTextFile(path)) ==
-             nlohmann::json::parse(build_options);
-    } catch (const nlohmann::json::exception&) {
-      return false;
-    }
-  };
   if (!fs::exists(path)) internal::WriteAtomically(path.string(), build_options);
-  if (!same()) {
+  if (!detail::SameBuild(detail::ReadTextFile(path), build_options)) {
     throw std::invalid_argument("'" + staging.string() + "' holds a build of '" + output +
                                 "' from another input or with other options: finish that one, "
                                 "or remove '" + staging.string() + "' and '" +
@@ -432,7 +425,7 @@ int PartitionSetStatus::done_count() const {
 
 namespace detail {
 
-BuildResult BuildPartition(const RasterSource* source, const Body& body, const Mapping& mapping,
+BuildResult BuildPartition(const Body& body, const Mapping& mapping,
                            const PyramidBuildOptions& o, BuildSetup setup,
                            Clock::time_point start) {
   const PyramidPartition part = *o.partition;
@@ -515,7 +508,7 @@ BuildResult BuildPartition(const RasterSource* source, const Body& body, const M
   const bool archive = o.store == StoreFormat::kArchive;
   auto writer = archive ? TileWriter::Create(o.store, setup.format, dir.string(), true)
                         : TileWriter::Create(o.store, setup.format, staging.string(), false);
-  LevelLoop loop(BuildLevelContext(source, body, mapping, o, setup, *writer, dir),
+  LevelLoop loop(BuildLevelContext(body, mapping, o, setup, *writer, dir),
                  levels.empty() ? 0 : levels.front().keys->size(), own_total);
   const std::unique_ptr<InteriorStore> unit_interiors = loop.Run(levels, nullptr, nullptr);
   writer.reset();
@@ -624,7 +617,7 @@ BuildResult MergePyramidPartitions(const PyramidMergeOptions& o) {
     // Partitions create the staging directory: with none, a merge moved it
     // to the output and died before removing the partitions' state.
     const PyramidManifest done = TileStore::Open(o.output)->manifest();
-    if (nlohmann::json::parse(done.build_options) != nlohmann::json::parse(m.build_options)) {
+    if (!detail::SameBuild(done.build_options, m.build_options)) {
       throw std::invalid_argument("output '" + o.output + "' exists, built otherwise, and its "
                                   "partitions' staged tiles are gone: run the partitions again");
     }

@@ -109,6 +109,14 @@ class RasterMosaic {
   /// usable (GeoidGrid::Open); std::invalid_argument for no inputs.
   static std::unique_ptr<RasterMosaic> Open(const std::vector<MosaicInput>& inputs,
                                             const MosaicOptions& options = {});
+  /// The mosaic of one source that is open already (a RasterSource the
+  /// caller made): its pixels are read through `source`, which is never
+  /// reopened; `input` says what to record for it (`path`: the file whose
+  /// size and CRC-32 a build records, usually source->spec().path) and its
+  /// vertical datum. Throws InputError as Open does for that input.
+  static std::unique_ptr<RasterMosaic> Of(std::shared_ptr<const RasterSource> source,
+                                          const MosaicInput& input,
+                                          const MosaicOptions& options = {});
   ~RasterMosaic();
 
   /// Inputs, in the order given.
@@ -143,6 +151,10 @@ class RasterMosaic {
 
  private:
   RasterMosaic() = default;
+  // Open's steps: describe and check one more input; then the geoid grid
+  // and the ranks.
+  void AddInput(const MosaicInput& input, const RasterSpec& spec);
+  void Finish();
   MosaicOptions options_;
   std::vector<MosaicInputInfo> infos_;
   std::vector<std::size_t> rank_, by_priority_;

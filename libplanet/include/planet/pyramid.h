@@ -169,7 +169,14 @@ struct PyramidBuildOptions {
   /// kept in memory up to this many bytes, else in a temporary file in the
   /// staging directory.
   std::size_t memory_budget = std::size_t(256) << 20;
-  std::string input_path;                    ///< for the manifest's name, size and checksum
+  /// BuildPyramid of one RasterSource: the file the manifest records for it
+  /// (its path, size and CRC-32: what `add` reopens); empty: the source's
+  /// spec().path. Mosaics record their inputs' paths.
+  std::string input_path;
+  /// BuildPyramid of one RasterSource: the vertical datum of its heights,
+  /// recorded in the manifest (nothing is converted). Mosaics take theirs
+  /// from MosaicOptions.
+  VerticalDatum vertical = VerticalDatum::kUnspecified;
   /// Set: build only this partition's share, into the shared staging
   /// location (docs/cluster.md); MergePyramidPartitions finishes the build.
   /// A partition always resumes its own earlier, interrupted run; `force`
@@ -224,7 +231,9 @@ std::string StagingPath(const std::string& output);
 std::string PartitionsPath(const std::string& output);
 
 /// Builds the pyramid of `source` on `body` under `mapping` (see the header
-/// comment). Errors: std::invalid_argument for invalid options or an output
+/// comment): the pyramid of the mosaic of that one input (RasterMosaic::Of,
+/// recorded as `options.input_path` with `options.vertical`), manifest and
+/// tiles alike, so that AddToPyramid can add to it. Errors: std::invalid_argument for invalid options or an output
 /// that exists without force/resume (the message says which), InputError
 /// when the input cannot be read (the staging directory is removed unless
 /// resuming), std::runtime_error when the output cannot be written.
@@ -240,8 +249,8 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
 /// priority (ResampleMosaic); a tile no input meets is no data and reads
 /// nothing. The manifest lists every input (path as given, size, CRC-32,
 /// order, vertical datum, coverage) and the vertical datum of the heights.
-/// A mosaic of one input gives the tiles BuildPyramid of that input gives.
-/// `options.input_path` is ignored. Partitions (options.partition) work as
+/// BuildPyramid of one RasterSource is this of a mosaic of one input.
+/// `options.input_path` and `options.vertical` are ignored. Partitions (options.partition) work as
 /// for one input. Errors as BuildPyramid's.
 BuildResult BuildPyramid(const RasterMosaic& mosaic, const Body& body, const Mapping& mapping,
                          const PyramidBuildOptions& options);
