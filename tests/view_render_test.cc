@@ -164,6 +164,9 @@ struct View {
   /// least the texel size of the levels the view draws (filtering rounds
   /// the folds off over about a texel).
   double fold_margin = 0.6;
+  /// planet-view's --pixel-error: the screen-space error its level of
+  /// detail allows.
+  double pixel_error = 2;
   std::string CameraOption() const {
     char text[128];
     std::snprintf(text, sizeof text, "%.17g,%.17g,%.17g,%.17g,%.17g", lat, lon, alt, heading, pitch);
@@ -254,6 +257,9 @@ class ViewRenderTest : public ::testing::Test {
                                      "--size", std::to_string(kWidth) + "x" + std::to_string(kHeight),
                                      "--camera", view.CameraOption(),
                                      "--exaggeration", std::to_string(kExaggeration)};
+    if (std::find(extra.begin(), extra.end(), "--pixel-error") == extra.end()) {
+      args.insert(args.end(), {"--pixel-error", std::to_string(view.pixel_error)});
+    }
     args.insert(args.end(), extra.begin(), extra.end());
     const CommandResult r = RunProgram(PLANET_VIEW_PATH, args);
     EXPECT_EQ(r.status, 0) << r.err;
@@ -303,7 +309,10 @@ const View kCornerView{"corner", 35.2643897, 45, 4.0e6, 0, -90};  // faces 0, 2 
 const View kPoleView{"pole", 90, 0, 3.0e6, 0, -90};
 const View kObliqueCornerView{"ocorner", 25, 35, 1.0e6, 45, -35};  // towards the corner of 0, 2, 4
 const View kObliquePoleView{"opole", 70, -60, 1.0e6, 20, -30};     // towards the north pole
-const View kGlobeView{"globe", -30, 170, 1.5e7, 0, -90, 2.0};  // limb, antimeridian; levels 1 and 2
+// Limb, antimeridian; levels 1 and 2. At 2 px level 1 suffices (its texels,
+// 0.36 degrees, are under a pixel there: the tiles' bounds are the mesh's,
+// not inflated), and its bilinear error exceeds the 0.15 degrees checked.
+const View kGlobeView{"globe", -30, 170, 1.5e7, 0, -90, 2.0, 1.0};
 const View kHorizonView{"horizon", 20, -45, 2.0e5, 50, -8};        // levels 0 to 4 at once
 const View kLowPoleView{"lowpole", 80, 135, 3.0e5, 0, -15};        // towards the pole, along an edge
 

@@ -115,31 +115,42 @@ TEST(TileResidencyTest, EvictsTheLeastRecentlyUsedButNotThisFramesOrPinned) {
   EXPECT_FALSE(books.IsAbsent(d));
 }
 
-TEST(TerrainTest, BoundingSpheresHoldTheTilesSurface) {
+// The volumes culling uses (the library's ComputeTileBounds) enclose the
+// mesh the vertex shader draws: the G x G grid's corners placed as
+// terrain.vert places them, at both ends of the height range, and the
+// skirts below.
+TEST(TerrainTest, BoundsHoldTheTilesMesh) {
   const Body body = Body::Ellipsoid(6378137, 5800000);
   for (const char* method : {"qsc", "gnomonic", "tangent"}) {
     const Mapping mapping = Mapping::FromName(method);
     Terrain terrain(body, mapping, -1e4, {});
+    const int g = terrain.options().grid;
     for (const TileKey& tile : {TileKey(0, 0, 0, 0), TileKey(4, 0, 0, 0), TileKey(2, 3, 7, 0),
                                 TileKey(5, 6, 0, 63), TileKey(1, 12, 1000, 3000)}) {
-      const double lo = -8000, hi = 40000;
-      const auto [centre, radius] = terrain.BoundingSphere(tile, lo, hi);
+      const double lo = -8000, hi = 40000, skirt = 5000;
+      const TileBounds& bounds = terrain.Bounds(tile, lo, hi, skirt);
+      const glm::dvec3 centre = ToGlm(bounds.sphere.centre);
       const TileUVBounds b = GetTileUVBounds(tile);
       double worst = 0;
-      for (int j = 0; j <= 40; ++j) {
-        for (int i = 0; i <= 40; ++i) {
-          const UV<double> uv = mapping.Inverse(b.u_min + (b.u_max - b.u_min) * i / 40,
-                                                b.v_min + (b.v_max - b.v_min) * j / 40);
-          const Vec3 d = FaceUVToDirection(b.face, uv.u, uv.v);
-          const LatLon ll = body.DirectionToGeodetic(d);
-          for (double h : {lo, hi}) {
-            const glm::dvec3 p = ToGlm(body.GeodeticToEcef(ll.lat, ll.lon, h));
-            worst = std::max(worst, glm::length(p - centre) / radius);
+      int outside_box = 0;
+      for (int j = 0; j <= g; ++j) {
+        for (int i = 0; i <= g; ++i) {
+          const UV<double> uv = mapping.Inverse(b.u_min + (b.u_max - b.u_min) * i / g,
+                                                b.v_max - (b.v_max - b.v_min) * j / g);
+          const Vec3 p0 = body.DirectionToSurface(FaceUVToDirection(b.face, uv.u, uv.v));
+          const Vec3 n = body.SurfaceNormal(p0);
+          const bool edge = i == 0 || j == 0 || i == g || j == g;
+          for (double h : {lo, hi, lo - skirt}) {
+            if (h == lo - skirt && !edge) continue;
+            const Vec3 p{p0.x + h * n.x, p0.y + h * n.y, p0.z + h * n.z};
+            worst = std::max(worst, glm::length(ToGlm(p) - centre) / bounds.sphere.radius);
+            outside_box += !bounds.box.Contains(p);
           }
         }
       }
       EXPECT_LE(worst, 1.0) << method << " " << tile.ToString();
-      EXPECT_GT(worst, 0.7) << method << " " << tile.ToString();  // and not much larger
+      EXPECT_GT(worst, 0.99) << method << " " << tile.ToString();  // and tight
+      EXPECT_EQ(outside_box, 0) << method << " " << tile.ToString();
     }
   }
 }

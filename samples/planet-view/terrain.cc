@@ -31,60 +31,23 @@ Terrain::Terrain(const Body& body, const Mapping& mapping, double lowest_height,
   skirt_sag_ = body.equatorial_radius() * (1 - std::cos(0.5 * face_angle_ / options.grid));
 }
 
-const Terrain::Samples& Terrain::TileSamples(const TileKey& tile) {
-  if (auto it = samples_.find(tile.id()); it != samples_.end()) return it->second;
-  if (samples_.size() > 65536) samples_.clear();  // bounded memory; refilled as needed
-  Samples s;
-  const TileUVBounds b = GetTileUVBounds(tile);
-  std::array<glm::dvec3, Samples::kSide * Samples::kSide> dir;
-  const double a2 = body_.equatorial_radius() * body_.equatorial_radius();
-  const double b2 = body_.polar_radius() * body_.polar_radius();
-  for (int j = 0; j < Samples::kSide; ++j) {
-    for (int i = 0; i < Samples::kSide; ++i) {
-      const double f = static_cast<double>(i) / (Samples::kSide - 1);
-      const double g = static_cast<double>(j) / (Samples::kSide - 1);
-      const UV<double> uv =
-          mapping_.Inverse(b.u_min + f * (b.u_max - b.u_min), b.v_max - g * (b.v_max - b.v_min));
-      const glm::dvec3 d = ToGlm(FaceUVToDirection(b.face, uv.u, uv.v));
-      const glm::dvec3 p = ToGlm(body_.DirectionToSurface({d.x, d.y, d.z}));
-      const int k = j * Samples::kSide + i;
-      dir[k] = d;
-      s.surface[k] = p;
-      s.normal[k] = glm::normalize(glm::dvec3(p.x / a2, p.y / a2, p.z / b2));
-    }
+const TileBounds& Terrain::Bounds(const TileKey& tile, double min_height, double max_height,
+                                  double skirt) {
+  auto it = bounds_.find(tile.id());
+  if (it != bounds_.end() && it->second.min_height == min_height &&
+      it->second.max_height == max_height && it->second.skirt == skirt) {
+    return it->second.bounds;
   }
-  double widest = 0;
-  for (int j = 0; j + 1 < Samples::kSide; ++j) {
-    for (int i = 0; i + 1 < Samples::kSide; ++i) {
-      const int k = j * Samples::kSide + i;
-      widest = std::max({widest, Angle(dir[k], dir[k + Samples::kSide + 1]),
-                         Angle(dir[k + 1], dir[k + Samples::kSide])});
-    }
-  }
-  s.bulge = 1 / std::cos(widest) - 1;
-  return samples_.emplace(tile.id(), s).first->second;
-}
-
-std::pair<glm::dvec3, double> Terrain::BoundingSphere(const TileKey& tile, double min_height,
-                                                      double max_height) {
-  const Samples& s = TileSamples(tile);
-  glm::dvec3 lo(1e300), hi(-1e300);
-  std::array<glm::dvec3, 2 * Samples::kSide * Samples::kSide> points;
-  double outer = 0;
-  for (std::size_t k = 0; k < s.surface.size(); ++k) {
-    points[2 * k] = s.surface[k] + min_height * s.normal[k];
-    points[2 * k + 1] = s.surface[k] + max_height * s.normal[k];
-    outer = std::max({outer, glm::length(points[2 * k]), glm::length(points[2 * k + 1])});
-  }
-  for (const glm::dvec3& p : points) {
-    lo = glm::min(lo, p);
-    hi = glm::max(hi, p);
-  }
-  const glm::dvec3 centre = 0.5 * (lo + hi);
-  double radius = 0;
-  for (const glm::dvec3& p : points) radius = std::max(radius, glm::length(p - centre));
-  // Between samples the surface bulges outwards by at most this much.
-  return {centre, radius + outer * s.bulge};
+  if (it == bounds_.end() && bounds_.size() > 65536) bounds_.clear();  // bounded; refilled as needed
+  TileBoundsOptions o;
+  o.lattice = TileLattice::kPixelCorners;  // the mesh's vertices: the grid's corners
+  o.layout = {options_.grid, 0};
+  o.min_height = min_height;
+  o.max_height = max_height;
+  o.skirt_depth = skirt;
+  CachedBounds& c = bounds_[tile.id()];
+  c = {min_height, max_height, skirt, ComputeTileBounds(body_, mapping_, tile, o)};
+  return c.bounds;
 }
 
 bool Terrain::BehindHorizon(const glm::dvec3& eye, const glm::dvec3& centre,
@@ -150,18 +113,28 @@ void Terrain::Visit(const TileKey& tile, const Camera& camera, const TerrainLaye
     min_height = height_data->range.min * options_.exaggeration;
     max_height = height_data->range.max * options_.exaggeration;
   }
-  const auto [centre, radius] = BoundingSphere(tile, min_height, max_height);
+  // The neighbour's edge can lie anywhere from the lowest height of all
+  // below this tile's highest point, and its chords sag below the surface.
+  const double skirt = options_.skirts ? (max_height - lowest_height_) + skirt_sag_ : 0;
+  const TileBounds& bounds = Bounds(tile, min_height, max_height, skirt);
+  const glm::dvec3 box_centre = ToGlm(bounds.box.centre);
+  std::array<glm::dvec3, 3> half;
+  for (int a = 0; a < 3; ++a) half[a] = ToGlm(bounds.box.half_axes[a]);
   for (const Plane& plane : camera.frustum()) {
-    if (plane.Distance(centre) < -radius) {
+    // The box's reach towards the plane's outside.
+    double reach = 0;
+    for (const glm::dvec3& h : half) reach += std::fabs(glm::dot(plane.normal, h));
+    if (plane.Distance(box_centre) < -reach) {
       ++out.stats.culled_frustum;
       return;
     }
   }
-  if (BehindHorizon(camera.eye(), centre, radius)) {
+  if (BehindHorizon(camera.eye(), ToGlm(bounds.sphere.centre), bounds.sphere.radius)) {
     ++out.stats.culled_horizon;
     return;
   }
-  const double distance = std::max(0.0, glm::length(camera.eye() - centre) - radius);
+  const double distance = std::max(0.0, glm::length(camera.eye() - ToGlm(bounds.sphere.centre)) -
+                                             bounds.sphere.radius);
 
   // The finest texel of the pyramids that reach this level.
   const int level = tile.level();
@@ -194,9 +167,7 @@ void Terrain::Visit(const TileKey& tile, const Camera& camera, const TerrainLaye
       draw.imagery = {true, image->key, image->layer};
     }
   }
-  // The neighbour's edge can lie anywhere from the lowest height of all
-  // below this tile's highest point, and its chords sag below the surface.
-  draw.skirt = options_.skirts ? (max_height - lowest_height_) + skirt_sag_ : 0;
+  draw.skirt = skirt;
   out.draws.push_back(draw);
   out.stats.deepest = std::max(out.stats.deepest, level);
   if (elevation.residency) Want(tile, elevation, distance, wanted_elevation_);

@@ -7,10 +7,13 @@
 // children while its screen-space error exceeds the pixel error, and drawn
 // when it does not (or at the deepest level of the pyramids).
 //
-// Bounding volumes come from the tile's value range: the surface of a tile
-// lies between min and max height along the ellipsoid normals over the
-// tile's directions (sampled on a 5 x 5 grid, widened by the bulge of the
-// surface between samples). A tile's geometric error is the ground size of
+// Bounding volumes are the library's (planet/tile_geometry.h,
+// ComputeTileBounds): the sphere and east-north-up box that enclose the
+// tile's mesh as the vertex shader draws it (the corners of a G x G grid
+// over the tile's square, at any height in the tile's value range, skirts
+// included). The frustum culls by the box, the horizon by the sphere; the
+// distance that sets the level of detail is from the eye to the sphere. A
+// tile's geometric error is the ground size of
 // one of its texels (the largest pixel angle of its level times the
 // equatorial radius, pyramid.h's MaxPixelAngle), of the finer of the two
 // pyramids, or the sag of its mesh's chords below the surface if that is
@@ -36,6 +39,7 @@
 #include "planet/body.h"
 #include "planet/mapping.h"
 #include "planet/store.h"
+#include "planet/tile_geometry.h"
 #include "tile_residency.h"
 
 namespace planet::view {
@@ -105,31 +109,28 @@ class Terrain {
   TerrainSelection Select(const Camera& camera, const TerrainLayer& elevation,
                           const TerrainLayer& imagery);
 
-  /// The bounding sphere (centre, radius; ECEF metres) of `tile` with heights
-  /// from `min_height` to `max_height` (metres, exaggerated) along the
-  /// ellipsoid normals.
-  std::pair<glm::dvec3, double> BoundingSphere(const TileKey& tile, double min_height,
-                                               double max_height);
+  /// The bounding volumes (ECEF metres) of `tile`'s mesh (options().grid
+  /// quads per side) with heights from `min_height` to `max_height` (metres,
+  /// exaggerated) along the ellipsoid normals and skirts `skirt` metres
+  /// deep; the last few asked for are remembered.
+  const TileBounds& Bounds(const TileKey& tile, double min_height, double max_height,
+                           double skirt);
 
   /// Whether the sphere (centre, radius) lies wholly behind the horizon of
   /// the occluding sphere (see the header comment) seen from `eye`.
   bool BehindHorizon(const glm::dvec3& eye, const glm::dvec3& centre, double radius) const;
 
  private:
-  // A tile's surface at height 0 (and its ellipsoid normals) on a 5 x 5
-  // grid of its (u', v') square, and how far the surface can bulge beyond
-  // the facets between these samples.
-  struct Samples {
-    static constexpr int kSide = 5;
-    std::array<glm::dvec3, kSide * kSide> surface, normal;
-    double bulge = 0;  // 1 / cos(largest angle between diagonal samples) - 1
+  // A tile's volumes for one height range and skirt.
+  struct CachedBounds {
+    double min_height, max_height, skirt;
+    TileBounds bounds;
   };
   // Tiles to load, each once, with their priority (level, distance).
   struct WantList {
     std::vector<std::pair<std::pair<int, double>, TileKey>> tiles;
     std::unordered_set<std::uint64_t> seen;
   };
-  const Samples& TileSamples(const TileKey& tile);
   void Visit(const TileKey& tile, const Camera& camera, const TerrainLayer& elevation,
              const TerrainLayer& imagery, TerrainSelection& out);
   static void Want(const TileKey& tile, const TerrainLayer& layer, double distance,
@@ -142,7 +143,7 @@ class Terrain {
   double occluder_radius_;  // b + lowest_height_
   double face_angle_;       // MaxPixelAngle(mapping, 1, 0): a texel is this / (N 2^L)
   double skirt_sag_;        // chord sag of a level-0 mesh quad, metres
-  std::unordered_map<std::uint64_t, Samples> samples_;
+  std::unordered_map<std::uint64_t, CachedBounds> bounds_;
   WantList wanted_elevation_, wanted_imagery_;
 };
 
