@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "byte_lru.h"
 #include "srgb.h"
 
 namespace planet {
@@ -62,11 +63,18 @@ PyramidSample InterpolateSample(const PyramidManifest& m, const PixelLocation& l
   return r;
 }
 
+struct PyramidSampler::Cache {
+  explicit Cache(std::size_t tiles) : lru(tiles) {}
+  internal::ByteLru<std::uint64_t, TileImage> lru;
+};
+
 PyramidSampler::PyramidSampler(const TileStore& store, std::size_t cached_tiles)
     : store_(store),
       body_(store.manifest().GetBody()),
       mapping_(store.manifest().GetMapping()),
-      capacity_(std::max<std::size_t>(1, cached_tiles)) {}
+      cache_(std::make_unique<Cache>(std::max<std::size_t>(1, cached_tiles))) {}
+PyramidSampler::~PyramidSampler() = default;
+PyramidSampler::PyramidSampler(PyramidSampler&&) noexcept = default;
 
 PyramidSample SamplePyramid(const TileStore& store, double lat, double lon,
                             std::optional<int> level) {
@@ -87,19 +95,12 @@ PyramidSample PyramidSampler::Sample(double lat, double lon, std::optional<int> 
   const int l = SampleLevel(m, level);
   PyramidSample r;
   r.location = LocatePixel(body_, mapping_, lat, lon, l, m.format.layout);
-  const std::uint64_t id = r.location.tile.id();
-  auto hit = std::find_if(cache_.begin(), cache_.end(),
-                          [id](const auto& e) { return e.first == id; });
-  if (hit == cache_.end()) {
+  const std::shared_ptr<const TileImage> tile = cache_->lru.GetOrLoad(r.location.tile.id(), [&] {
     std::optional<TileImage> decoded = store_.ReadTile(r.location.tile);
-    std::shared_ptr<const TileImage> img =
-        decoded ? std::make_shared<const TileImage>(std::move(*decoded)) : nullptr;
-    if (cache_.size() >= capacity_) cache_.pop_back();
-    cache_.insert(cache_.begin(), {id, std::move(img)});
-  } else {
-    std::rotate(cache_.begin(), hit, hit + 1);
-  }
-  return InterpolateSample(m, r.location, cache_.front().second.get());
+    return std::pair{decoded ? std::make_shared<const TileImage>(std::move(*decoded)) : nullptr,
+                     std::size_t{1}};
+  });
+  return InterpolateSample(m, r.location, tile.get());
 }
 
 }  // namespace planet

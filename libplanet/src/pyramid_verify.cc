@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <list>
 #include <memory>
 #include <string>
 #include <unordered_map>
@@ -12,6 +11,8 @@
 #include <vector>
 
 #include "planet/pyramid.h"
+
+#include "byte_lru.h"
 #include "srgb.h"
 
 namespace planet {
@@ -100,33 +101,25 @@ std::vector<VerifyFault> VerifyPyramid(const TileStore& store, std::size_t max_f
     }
     std::unordered_set<std::uint64_t> unreadable;  // faults already reported
     // Decoded tiles, a bounded cache (Hilbert order keeps neighbours near).
-    std::list<std::pair<std::uint64_t, std::shared_ptr<const TileImage>>> lru;
-    std::unordered_map<std::uint64_t, decltype(lru)::iterator> index;
+    // The library's LRU, charged one per tile: the last 256 tiles (absent
+    // and unreadable ones remembered as null).
+    internal::ByteLru<std::uint64_t, TileImage> cache(256);
     auto get = [&](const TileKey& key) -> std::shared_ptr<const TileImage> {
-      const auto it = index.find(key.id());
-      if (it != index.end()) {
-        lru.splice(lru.begin(), lru, it->second);
-        return it->second->second;
-      }
-      std::shared_ptr<const TileImage> img;
-      if (std::binary_search(ids.begin(), ids.end(), key.id())) {
-        try {
-          auto t = store.ReadTile(key);
-          if (t) img = std::make_shared<const TileImage>(std::move(*t));
-        } catch (const InputError& e) {
-          // Unreadable, corrupt (its index's size or CRC-32) or undecodable:
-          // said once, here.
-          fault(std::string(e.what()));
-          unreadable.insert(key.id());
+      return cache.GetOrLoad(key.id(), [&] {
+        std::shared_ptr<const TileImage> img;
+        if (std::binary_search(ids.begin(), ids.end(), key.id())) {
+          try {
+            auto t = store.ReadTile(key);
+            if (t) img = std::make_shared<const TileImage>(std::move(*t));
+          } catch (const InputError& e) {
+            // Unreadable, corrupt (its index's size or CRC-32) or
+            // undecodable: said once, here.
+            fault(std::string(e.what()));
+            unreadable.insert(key.id());
+          }
         }
-      }
-      lru.emplace_front(key.id(), img);
-      index[key.id()] = lru.begin();
-      if (lru.size() > 256) {
-        index.erase(lru.back().first);
-        lru.pop_back();
-      }
-      return img;
+        return std::pair{img, std::size_t{1}};
+      });
     };
     for (const std::uint64_t id : ids) {
       if (faults.size() >= max_faults) return faults;

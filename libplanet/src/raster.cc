@@ -16,10 +16,10 @@
 #include <cstdio>
 #include <cstring>
 #include <limits>
-#include <list>
 #include <mutex>
 #include <unordered_map>
 
+#include "byte_lru.h"
 #include "geotiff.h"
 #include "raster_block.h"
 #include "oiio_module.h"
@@ -607,19 +607,17 @@ struct RasterSource::Impl {
   // alpha channels of imagery have their own tables.
   std::vector<float> lut, alpha_lut;
 
-  // The LRU cache of decoded blocks, keyed by block row * columns + column.
-  std::mutex cache_mutex;
-  std::list<long long> lru;  // most recent first
-  struct Entry {
-    std::shared_ptr<const RasterBlock> block;
-    std::list<long long>::iterator position;
-  };
-  std::unordered_map<long long, Entry> blocks;
-  std::size_t bytes = 0, budget = 0;
-  RasterCacheStats stats;
+  // The cache of decoded blocks (the library's one LRU), keyed by block
+  // row * columns + column, charged their bytes; made when the budget is
+  // known, at least one whole block so that the newest block always stays.
+  std::size_t budget = 0;
+  std::unique_ptr<internal::ByteLru<long long, RasterBlock>> cache;
+  std::mutex stats_mutex;
+  RasterCacheStats stats;  // block_reads, bytes_read, peak_bytes (guarded by stats_mutex)
 
   // Uncompressed TIFFs: the file mapped, and (striped files) each band of
-  // block rows' range, shared by its blocks (guarded by cache_mutex).
+  // block rows' range, shared by its blocks (guarded by bands_mutex).
+  std::mutex bands_mutex;
   std::shared_ptr<const MappedPixels> mapped;
   std::vector<std::weak_ptr<MappedRange>> bands;
   // Other TIFFs libtiff decodes: the decoder, and locks that keep two
@@ -631,31 +629,18 @@ struct RasterSource::Impl {
   std::shared_ptr<BlockPool> pool;
 
   void Insert(long long key, std::shared_ptr<const RasterBlock> block) {
-    std::lock_guard lock(cache_mutex);
-    if (blocks.count(key)) return;
-    lru.push_front(key);
-    bytes += block->bytes();
-    stats.bytes_read += block->bytes();
+    const std::size_t bytes = block->bytes();
+    cache->Insert(key, std::move(block), bytes);
+    const std::size_t held = cache->stats().bytes;
+    std::lock_guard lock(stats_mutex);
+    stats.bytes_read += bytes;
     ++stats.block_reads;
-    blocks.emplace(key, Entry{std::move(block), lru.begin()});
-    // Evict least recently used blocks, keeping at least the new one.
-    while (bytes > budget && lru.size() > 1) {
-      const long long old = lru.back();
-      lru.pop_back();
-      auto it = blocks.find(old);
-      bytes -= it->second.block->bytes();
-      blocks.erase(it);
-    }
-    stats.peak_bytes = std::max(stats.peak_bytes, bytes);
+    stats.peak_bytes = std::max(stats.peak_bytes, held);
   }
 
   std::shared_ptr<const RasterBlock> Find(long long key) {
-    std::lock_guard lock(cache_mutex);
-    auto it = blocks.find(key);
-    if (it == blocks.end()) return nullptr;
-    lru.splice(lru.begin(), lru, it->second.position);
-    ++stats.hits;
-    return it->second.block;
+    const auto hit = cache->Find(key);
+    return hit ? *hit : nullptr;
   }
 };
 
@@ -855,12 +840,19 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
       impl.bands.resize((spec.height + source->block_size_ - 1) / source->block_size_);
     }
   }
+  impl.cache = std::make_unique<internal::ByteLru<long long, RasterBlock>>(
+      std::max(impl.budget, impl.pool->slot_bytes()));
   return source;
 }
 
 RasterCacheStats RasterSource::cache_stats() const {
-  std::lock_guard lock(impl_->cache_mutex);
-  return impl_->stats;
+  RasterCacheStats s;
+  {
+    std::lock_guard lock(impl_->stats_mutex);
+    s = impl_->stats;
+  }
+  s.hits = impl_->cache->stats().hits;
+  return s;
 }
 
 std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
@@ -890,7 +882,7 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
       block->owner = std::move(range);
     } else {
       block->pixels = impl.mapped->At(impl.mapped->PixelOffset(block->x0, block->y0));
-      std::lock_guard lock(impl.cache_mutex);
+      std::lock_guard lock(impl.bands_mutex);
       std::shared_ptr<MappedRange> band = impl.bands[by].lock();
       if (!band) {
         band = std::move(range);

@@ -94,6 +94,10 @@ class PyramidSampler {
   /// A sampler of `store`, keeping up to `cached_tiles` decoded tiles.
   /// Throws InputError if the manifest's body or mapping is invalid.
   explicit PyramidSampler(const TileStore& store, std::size_t cached_tiles = 16);
+  ~PyramidSampler();
+  PyramidSampler(PyramidSampler&&) noexcept;
+  PyramidSampler(const PyramidSampler&) = delete;
+  PyramidSampler& operator=(const PyramidSampler&) = delete;
   /// The value at geodetic (lat, lon) degrees and `level` (unset: the
   /// maximum): bilinear between the four stored pixel centres around the
   /// place, which lie within one tile thanks to its border (so the result
@@ -106,9 +110,10 @@ class PyramidSampler {
   const TileStore& store_;
   Body body_;
   Mapping mapping_;
-  std::size_t capacity_;
-  // Most recently used first: (tile id, decoded tile or null when absent).
-  std::vector<std::pair<std::uint64_t, std::shared_ptr<const TileImage>>> cache_;
+  // The decoded tiles by id (null: absent), the library's LRU charged one
+  // per tile.
+  struct Cache;
+  std::unique_ptr<Cache> cache_;
 };
 
 /// PyramidSampler(store).Sample(lat, lon, level), for one-off reads.
