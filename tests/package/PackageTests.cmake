@@ -128,6 +128,30 @@ set_tests_properties(package.${other_kind}.configure_library package.${other_kin
 planet_consumer_tests(${other_kind} ${other_prefix} ${other_libdir}
   planet_installed_${other_kind} LABEL package_variant)
 
+# The library and planet-tile without OpenImageIO (docs/library.md,
+# "Building the library alone"): configures without a warning, builds,
+# reads GeoTIFFs and refuses other images with one message.
+set(bare_build ${pkg_dir}/build-without-oiio)
+add_test(NAME package.without_oiio.configure
+  COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR} -B ${bare_build} -G ${CMAKE_GENERATOR}
+          -DPLANET_WITH_OPENIMAGEIO=OFF -DPLANET_BUILD_TESTS=OFF -DPLANET_BUILD_BENCH=OFF
+          -DPLANET_BUILD_VIEWER=OFF -DPLANET_BUILD_TOOLS=ON -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
+          -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
+set_tests_properties(package.without_oiio.configure PROPERTIES
+  FIXTURES_SETUP planet_without_oiio_configured FAIL_REGULAR_EXPRESSION "CMake (Warning|Error)")
+add_test(NAME package.without_oiio.build
+  COMMAND ${CMAKE_COMMAND} --build ${bare_build} -j2 --target planet-tile)
+set_tests_properties(package.without_oiio.build PROPERTIES TIMEOUT 1800
+  FIXTURES_REQUIRED planet_without_oiio_configured FIXTURES_SETUP planet_without_oiio_built)
+add_test(NAME package.without_oiio.reads_geotiff_only
+  COMMAND ${CMAKE_COMMAND} -DTOOL=${bare_build}/tools/planet-tile -DETOPO5=${etopo5}
+          -DMARBLE=${marble} -DWORK=${pkg_dir}/without-oiio-run
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/package/check_without_oiio.cmake)
+set_tests_properties(package.without_oiio.reads_geotiff_only PROPERTIES
+  FIXTURES_REQUIRED planet_without_oiio_built)
+set_tests_properties(package.without_oiio.configure package.without_oiio.build
+  package.without_oiio.reads_geotiff_only PROPERTIES LABELS package_variant)
+
 # The Debian packages, from the shared build installed under /usr.
 if(other_shared)
   set(debs ${pkg_dir}/debs)

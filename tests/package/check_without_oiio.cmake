@@ -1,0 +1,25 @@
+# The planet-tile of a build without OpenImageIO (PLANET_WITH_OPENIMAGEIO=OFF):
+# -DTOOL=planet-tile -DETOPO5=... -DMARBLE=... -DWORK=dir. A GeoTIFF builds;
+# a JPEG gets the one message that says why and leaves nothing behind; the
+# program needs no OpenImageIO library.
+file(REMOVE_RECURSE ${WORK})
+file(MAKE_DIRECTORY ${WORK})
+execute_process(COMMAND ${TOOL} build ${ETOPO5} -o ${WORK}/etopo5 -j 2
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK}/etopo5/manifest.json)
+  message(FATAL_ERROR "the GeoTIFF did not build (${rc}): ${err}")
+endif()
+execute_process(COMMAND ${TOOL} build ${MARBLE} --global -o ${WORK}/marble
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+set(want "planet-tile: error: '${MARBLE}': cannot read or write images other than TIFF: this libplanet was built without OpenImageIO (PLANET_WITH_OPENIMAGEIO=OFF); GeoTIFF inputs and pyramids work\n")
+if(NOT rc EQUAL 1 OR NOT err STREQUAL want)
+  message(FATAL_ERROR "the JPEG got exit status ${rc} and:\n${err}\nnot exit status 1 and:\n${want}")
+endif()
+file(GLOB left ${WORK}/marble*)
+if(left)
+  message(FATAL_ERROR "the refused build left ${left}")
+endif()
+execute_process(COMMAND readelf -d ${TOOL} OUTPUT_VARIABLE dynamic RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0 OR dynamic MATCHES "OpenImageIO")
+  message(FATAL_ERROR "planet-tile without OpenImageIO needs it (${rc}):\n${dynamic}")
+endif()
