@@ -3,6 +3,8 @@
 #include "planet/mosaic.h"
 #include "planet/pyramid.h"
 
+#include "byte_lru.h"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -28,6 +30,26 @@ std::optional<MosaicPriority> ParseMosaicPriority(std::string_view name) {
   if (name == "resolution") return MosaicPriority::kResolution;
   return std::nullopt;
 }
+
+struct RasterMosaic::OpenInputs {
+  explicit OpenInputs(std::size_t max_open, std::size_t inputs)
+      : lru(max_open), closed(inputs) {}
+  // Adds the counts of a source of input i that closes.
+  void Closed(std::size_t i, const RasterCacheStats& st) {
+    std::lock_guard lock(mutex);
+    RasterCacheStats& acc = closed[i];
+    acc.block_reads += st.block_reads;
+    acc.hits += st.hits;
+    acc.bytes_read += st.bytes_read;
+    acc.peak_bytes = std::max(acc.peak_bytes, st.peak_bytes);
+  }
+  // Open sources by input, charged one each: max_open of them. A source
+  // dropped from it closes when its last user lets go.
+  internal::ByteLru<std::size_t, RasterSource> lru;
+  std::mutex mutex;
+  std::vector<RasterCacheStats> closed;  // per input, of its closed sources
+  std::size_t opens = 0, peak = 0;
+};
 
 RasterMosaic::~RasterMosaic() = default;
 
@@ -91,7 +113,7 @@ void RasterMosaic::Finish() {
   }
   rank_.resize(n);
   for (std::size_t r = 0; r < n; ++r) rank_[by_priority_[r]] = r;
-  closed_stats_.resize(n);
+  open_ = std::make_shared<OpenInputs>(options_.max_open, n);
 }
 
 std::unique_ptr<RasterMosaic> RasterMosaic::Open(const std::vector<MosaicInput>& inputs,
@@ -118,8 +140,8 @@ std::unique_ptr<RasterMosaic> RasterMosaic::Of(std::shared_ptr<const RasterSourc
   m->AddInput(input, source->spec());
   m->Finish();
   // Open from the start, and never closed: the only input, within max_open.
-  m->open_.emplace_back(0, std::move(source));
-  m->peak_open_ = 1;
+  m->open_->lru.Insert(0, std::move(source), 1, /*miss=*/false);
+  m->open_->peak = 1;
   return m;
 }
 
@@ -136,49 +158,40 @@ int RasterMosaic::vertical_shift(std::size_t i) const {
 }
 
 std::shared_ptr<const RasterSource> RasterMosaic::Acquire(std::size_t i) const {
-  {
-    std::lock_guard lock(mutex_);
-    for (std::size_t k = 0; k < open_.size(); ++k) {
-      if (open_[k].first == i) {
-        std::rotate(open_.begin(), open_.begin() + static_cast<std::ptrdiff_t>(k),
-                    open_.begin() + static_cast<std::ptrdiff_t>(k + 1));
-        return open_.front().second;
-      }
-    }
-  }
-  // Open outside the lock (slow); another thread may open the same input at
-  // once, and then one of the two copies is dropped.
-  RasterOpenOptions ro = options_.raster;
-  const std::size_t slots = std::min(options_.max_open, infos_.size());
-  ro.cache_bytes = std::max<std::size_t>(std::size_t(1) << 20, options_.raster.cache_bytes / slots);
-  ro.warn = nullptr;  // warned when the mosaic was opened
-  std::shared_ptr<const RasterSource> source = RasterSource::Open(infos_[i].input.path, ro);
-  std::lock_guard lock(mutex_);
-  for (std::size_t k = 0; k < open_.size(); ++k) {
-    if (open_[k].first == i) return open_[k].second;
-  }
-  ++opens_;
-  open_.insert(open_.begin(), {i, source});
-  while (open_.size() > options_.max_open) {
-    const auto& [j, old] = open_.back();
-    const RasterCacheStats st = old->cache_stats();
-    RasterCacheStats& acc = closed_stats_[j];
-    acc.block_reads += st.block_reads;
-    acc.hits += st.hits;
-    acc.bytes_read += st.bytes_read;
-    acc.peak_bytes = std::max(acc.peak_bytes, st.peak_bytes);
-    open_.pop_back();  // closes when the last user lets go
-  }
-  peak_open_ = std::max(peak_open_, open_.size());
+  OpenInputs& o = *open_;
+  std::shared_ptr<const RasterSource> source = o.lru.GetOrLoad(i, [&] {
+    // Opened once however many threads ask at the same time.
+    RasterOpenOptions ro = options_.raster;
+    const std::size_t slots = std::min(options_.max_open, infos_.size());
+    ro.cache_bytes =
+        std::max<std::size_t>(std::size_t(1) << 20, options_.raster.cache_bytes / slots);
+    ro.warn = nullptr;  // warned when the mosaic was opened
+    std::unique_ptr<RasterSource> opened = RasterSource::Open(infos_[i].input.path, ro);
+    // Its counts join the closed ones when it closes (unless the mosaic
+    // has gone by then).
+    std::shared_ptr<const RasterSource> shared(
+        opened.release(), [state = std::weak_ptr<OpenInputs>(open_), i](const RasterSource* p) {
+          if (const auto s = state.lock()) s->Closed(i, p->cache_stats());
+          delete p;
+        });
+    std::lock_guard lock(o.mutex);
+    ++o.opens;
+    return std::pair{std::move(shared), std::size_t{1}};
+  });
+  const std::size_t open_now = o.lru.stats().entries;
+  std::lock_guard lock(o.mutex);
+  o.peak = std::max(o.peak, open_now);
   return source;
 }
 
 RasterCacheStats RasterMosaic::cache_stats(std::size_t i) const {
-  std::lock_guard lock(mutex_);
-  RasterCacheStats s = closed_stats_[i];
-  for (const auto& [j, src] : open_) {
-    if (j != i) continue;
-    const RasterCacheStats st = src->cache_stats();
+  RasterCacheStats s;
+  {
+    std::lock_guard lock(open_->mutex);
+    s = open_->closed[i];
+  }
+  if (const auto held = open_->lru.Find(i, /*count=*/false); held && *held) {
+    const RasterCacheStats st = (*held)->cache_stats();
     s.block_reads += st.block_reads;
     s.hits += st.hits;
     s.bytes_read += st.bytes_read;
@@ -188,13 +201,13 @@ RasterCacheStats RasterMosaic::cache_stats(std::size_t i) const {
 }
 
 std::size_t RasterMosaic::opens() const {
-  std::lock_guard lock(mutex_);
-  return opens_;
+  std::lock_guard lock(open_->mutex);
+  return open_->opens;
 }
 
 std::size_t RasterMosaic::peak_open() const {
-  std::lock_guard lock(mutex_);
-  return peak_open_;
+  std::lock_guard lock(open_->mutex);
+  return open_->peak;
 }
 
 // ---------------------------------------------------------------------------

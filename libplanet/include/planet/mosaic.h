@@ -37,7 +37,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
-#include <mutex>
 #include <optional>
 #include <span>
 #include <string>
@@ -159,11 +158,10 @@ class RasterMosaic {
   std::vector<MosaicInputInfo> infos_;
   std::vector<std::size_t> rank_, by_priority_;
   std::unique_ptr<GeoidGrid> geoid_;
-  mutable std::mutex mutex_;
-  // Open inputs, most recently used first.
-  mutable std::vector<std::pair<std::size_t, std::shared_ptr<const RasterSource>>> open_;
-  mutable std::vector<RasterCacheStats> closed_stats_;
-  mutable std::size_t opens_ = 0, peak_open_ = 0;
+  // The open inputs (the library's LRU, at most max_open) and the counts
+  // of those closed; shared with the sources' deleters.
+  struct OpenInputs;
+  std::shared_ptr<OpenInputs> open_;
 };
 
 /// The inputs that meet each tile of one level, and the tiles each input
