@@ -140,10 +140,8 @@ if(PLANET_BUILD_TOOLS)
   set_tests_properties(serve.soak PROPERTIES TIMEOUT 300)
 endif()
 if(TARGET planet-view)
-  # The renderer sample (samples/planet-view): its GLSL against the library,
-  # its level of detail, tile sources and headless renders.
-  planet_test(view_glsl_mapping_test view_glsl_mapping_test.cc)
-  target_link_libraries(view_glsl_mapping_test PRIVATE planet_view_core)
+  # The renderer sample (samples/planet-view): its level of detail, tile
+  # sources and headless renders.
   planet_test(view_terrain_test view_terrain_test.cc)
   target_link_libraries(view_terrain_test PRIVATE planet_view_core)
   if(PLANET_SANITIZE)

@@ -4,7 +4,6 @@
 
 # The shaders are compiled into the program: shader_sources.cc holds them.
 set(PLANET_VIEW_SHADERS
-  kMapping=${CMAKE_CURRENT_SOURCE_DIR}/shaders/mapping.glsl
   kTerrainVertex=${CMAKE_CURRENT_SOURCE_DIR}/shaders/terrain.vert
   kTerrainFragment=${CMAKE_CURRENT_SOURCE_DIR}/shaders/terrain.frag)
 set(shader_files)

@@ -1,6 +1,7 @@
 #include "renderer.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -18,6 +19,12 @@ void SetVec3(GLuint program, const char* name, const glm::dvec3& v) {
 }
 
 glm::dvec3 ToGlm(const Vec3& v) { return {v.x, v.y, v.z}; }
+
+// The four edges of a G x G grid as (start x, start y, step x, step y),
+// clockwise around the tile seen from outside: the skirts' vertices.
+std::array<std::array<int, 4>, 4> kSkirtEdges(int g) {
+  return {{{0, 0, 1, 0}, {g, 0, 0, 1}, {g, g, -1, 0}, {0, g, 0, -1}}};
+}
 
 // Where grid position g in [0, 1]^2 of drawn tile `tile` lies in the stored
 // pixels of `data` (the tile itself or an ancestor) of `layout`:
@@ -70,23 +77,13 @@ GLuint CompileProgram(const std::vector<ShaderStage>& stages, const std::string&
   return program;
 }
 
-std::string ShaderPrelude(const Mapping& mapping) {
-  return "#version 450 core\n#define PLANET_MAPPING " +
-         std::to_string(static_cast<int>(mapping.method())) + "\n";
-}
-
-void SetMappingUniform(GLuint program, const Mapping& mapping) {
-  glUniform2f(Uniform(program, "u_mapping"), static_cast<float>(mapping.constants().c),
-              static_cast<float>(mapping.constants().k1));
-}
-
 Renderer::Renderer(const Body& body, const Mapping& mapping,
                    const std::optional<PoolSpec>& elevation, const std::optional<PoolSpec>& imagery,
                    const RenderOptions& options)
     : body_(body), mapping_(mapping), options_(options) {
-  const std::string prelude = ShaderPrelude(mapping);
-  program_ = CompileProgram({{GL_VERTEX_SHADER, {prelude.c_str(), shaders::kMapping, shaders::kTerrainVertex}},
-                             {GL_FRAGMENT_SHADER, {prelude.c_str(), shaders::kTerrainFragment}}},
+  const char* prelude = "#version 450 core\n";
+  program_ = CompileProgram({{GL_VERTEX_SHADER, {prelude, shaders::kTerrainVertex}},
+                             {GL_FRAGMENT_SHADER, {prelude, shaders::kTerrainFragment}}},
                             "terrain shaders");
   has_elevation_ = elevation.has_value();
   has_imagery_ = imagery.has_value();
@@ -118,11 +115,8 @@ Renderer::Renderer(const Body& body, const Mapping& mapping,
   glGenQueries(3, queries_);
 
   glUseProgram(program_);
-  SetMappingUniform(program_, mapping_);
   glUniform1i(Uniform(program_, "u_elevation"), 0);
   glUniform1i(Uniform(program_, "u_imagery"), 1);
-  glUniform2f(Uniform(program_, "u_radii"), static_cast<float>(body.equatorial_radius()),
-              static_cast<float>(body.polar_radius()));
   glUniform1f(Uniform(program_, "u_exaggeration"), static_cast<float>(options.exaggeration));
   glUniform1i(Uniform(program_, "u_elevation_size"), elevation_.size);
   glUniform1i(Uniform(program_, "u_imagery_size"), imagery_.size);
@@ -139,6 +133,7 @@ Renderer::~Renderer() {
   glDeleteTextures(1, &imagery_.texture);
   glDeleteBuffers(1, &vertex_buffer_);
   glDeleteBuffers(1, &index_buffer_);
+  for (const auto& [id, mesh] : meshes_) glDeleteBuffers(1, &mesh.buffer);
   glDeleteVertexArrays(1, &vertex_array_);
   glDeleteProgram(program_);
 }
@@ -191,8 +186,7 @@ void Renderer::BuildMesh() {
   // The four edges as (start, step) in grid coordinates, clockwise around
   // the tile seen from outside; each skirt quad winds so that it faces away
   // from the tile.
-  const int edges[4][4] = {{0, 0, 1, 0}, {g, 0, 0, 1}, {g, g, -1, 0}, {0, g, 0, -1}};
-  for (const auto& e : edges) {
+  for (const auto& e : kSkirtEdges(g)) {
     const GLuint first = static_cast<GLuint>(vertices.size() / 3);
     for (int k = 0; k <= g; ++k) vertex(e[0] + k * e[2], e[1] + k * e[3], 1);
     for (int k = 0; k < g; ++k) {
@@ -203,6 +197,7 @@ void Renderer::BuildMesh() {
     }
   }
   skirt_indices_ = static_cast<GLsizei>(indices.size()) - surface_indices_;
+  vertices_per_tile_ = static_cast<int>(vertices.size() / 3);
 
   glCreateVertexArrays(1, &vertex_array_);
   glCreateBuffers(1, &vertex_buffer_);
@@ -216,6 +211,64 @@ void Renderer::BuildMesh() {
   glEnableVertexArrayAttrib(vertex_array_, 0);
   glVertexArrayAttribFormat(vertex_array_, 0, 3, GL_FLOAT, GL_FALSE, 0);
   glVertexArrayAttribBinding(vertex_array_, 0, 0);
+  // Each tile's surface points and normals (TileMesh), bound per draw.
+  for (GLuint attribute : {1u, 2u}) {
+    glEnableVertexArrayAttrib(vertex_array_, attribute);
+    glVertexArrayAttribFormat(vertex_array_, attribute, 3, GL_FLOAT, GL_FALSE,
+                              (attribute - 1) * 3 * sizeof(float));
+    glVertexArrayAttribBinding(vertex_array_, attribute, 1);
+  }
+}
+
+const Renderer::TileMesh& Renderer::Mesh(const TileKey& key) {
+  auto it = meshes_.find(key.id());
+  if (it != meshes_.end()) {
+    it->second.used = frame_;
+    return it->second;
+  }
+  // The grid's corners on the body, by the library (heights are the
+  // shader's: they come from the elevation tile in use).
+  const int g = options_.grid;
+  TileGridOptions o;
+  o.lattice = TileLattice::kPixelCorners;
+  TileSurfaceGrid(body_, mapping_, key, TileLayout{g, 0}, o, grid_);
+  TileMesh mesh;
+  mesh.used = frame_;
+  const Vec3& c = grid_.positions[static_cast<std::size_t>(g / 2) * (g + 1) + g / 2];
+  mesh.centre = ToGlm(c);
+  std::vector<float> data;
+  data.reserve(static_cast<std::size_t>(vertices_per_tile_) * 6);
+  auto vertex = [&](int i, int j) {
+    const std::size_t k = static_cast<std::size_t>(j) * (g + 1) + i;
+    const Vec3& p = grid_.positions[k];
+    const Vec3& n = grid_.normals[k];
+    data.insert(data.end(), {static_cast<float>(p.x - c.x), static_cast<float>(p.y - c.y),
+                             static_cast<float>(p.z - c.z), static_cast<float>(n.x),
+                             static_cast<float>(n.y), static_cast<float>(n.z)});
+  };
+  // In BuildMesh's order: the (G + 1)^2 surface vertices, then each edge's.
+  for (int j = 0; j <= g; ++j) {
+    for (int i = 0; i <= g; ++i) vertex(i, j);
+  }
+  for (const auto& e : kSkirtEdges(g)) {
+    for (int k = 0; k <= g; ++k) vertex(e[0] + k * e[2], e[1] + k * e[3]);
+  }
+  glCreateBuffers(1, &mesh.buffer);
+  glNamedBufferStorage(mesh.buffer, static_cast<GLsizeiptr>(data.size() * sizeof(float)),
+                       data.data(), 0);
+  return meshes_.emplace(key.id(), mesh).first->second;
+}
+
+void Renderer::DropOldMeshes(std::size_t keep) {
+  if (meshes_.size() <= keep) return;
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> by_use;  // (last frame, id)
+  for (const auto& [id, m] : meshes_) by_use.emplace_back(m.used, id);
+  std::sort(by_use.begin(), by_use.end());
+  for (std::size_t k = 0; k + keep < by_use.size() && by_use[k].first < frame_; ++k) {
+    auto it = meshes_.find(by_use[k].second);
+    glDeleteBuffers(1, &it->second.buffer);
+    meshes_.erase(it);
+  }
 }
 
 std::size_t Renderer::TrianglesPerTile(bool skirts) const {
@@ -253,9 +306,6 @@ void Renderer::Draw(const Camera& camera, const std::vector<TileDraw>& draws) {
 
   glUseProgram(program_);
   const glm::dvec3 eye = camera.eye();
-  const glm::vec3 high(eye);
-  SetVec3(program_, "u_eye_high", glm::dvec3(high));
-  SetVec3(program_, "u_eye_low", eye - glm::dvec3(high));
   const glm::mat4 view_projection(camera.ViewProjection());
   glUniformMatrix4fv(Uniform(program_, "u_view_projection"), 1, GL_FALSE, &view_projection[0][0]);
   SetVec3(program_, "u_sun", options_.sun ? *options_.sun
@@ -270,24 +320,19 @@ void Renderer::Draw(const Camera& camera, const std::vector<TileDraw>& draws) {
   }
   glBeginQuery(GL_TIME_ELAPSED, queries_[2]);
 
-  const GLint face_normal = Uniform(program_, "u_face_normal");
-  const GLint face_u = Uniform(program_, "u_face_u");
-  const GLint face_v = Uniform(program_, "u_face_v");
-  const GLint tile_uv = Uniform(program_, "u_tile_uv");
+  ++frame_;
+  DropOldMeshes(kKeptMeshes);
+  const GLint centre = Uniform(program_, "u_centre");
   const GLint skirt = Uniform(program_, "u_skirt");
   const GLint elevation_layer = Uniform(program_, "u_elevation_layer");
   const GLint elevation_pixels = Uniform(program_, "u_elevation_pixels");
   const GLint imagery_layer = Uniform(program_, "u_imagery_layer");
   const GLint imagery_pixels = Uniform(program_, "u_imagery_pixels");
   auto set_tile = [&](const TileDraw& draw) {
-    const TileUVBounds b = GetTileUVBounds(draw.key);
-    const FaceFrame frame = GetFaceFrame(b.face);
-    const glm::vec3 n(ToGlm(frame.normal)), u(ToGlm(frame.u_axis)), v(ToGlm(frame.v_axis));
-    glUniform3fv(face_normal, 1, &n[0]);
-    glUniform3fv(face_u, 1, &u[0]);
-    glUniform3fv(face_v, 1, &v[0]);
-    glUniform4f(tile_uv, static_cast<float>(b.u_min), static_cast<float>(b.u_max),
-                static_cast<float>(b.v_min), static_cast<float>(b.v_max));
+    const TileMesh& mesh = Mesh(draw.key);
+    glVertexArrayVertexBuffer(vertex_array_, 1, mesh.buffer, 0, 6 * sizeof(float));
+    const glm::vec3 offset(mesh.centre - eye);  // in double, then to float
+    glUniform3fv(centre, 1, &offset[0]);
     glUniform1f(skirt, static_cast<float>(draw.skirt));
     const bool elevation = draw.elevation.present && has_elevation_;
     glUniform1i(elevation_layer, elevation ? draw.elevation.layer : -1);

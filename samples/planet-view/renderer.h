@@ -17,6 +17,7 @@
 #include <optional>
 #include <span>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include <glm/glm.hpp>
@@ -26,6 +27,7 @@
 #include "planet/body.h"
 #include "planet/mapping.h"
 #include "planet/store.h"
+#include "planet/tile_geometry.h"
 #include "terrain.h"
 
 namespace planet::view {
@@ -101,8 +103,22 @@ class Renderer {
     int size = 1;      // stored pixels per side
     TileLayout layout;
   };
+  // A tile's surface points (relative to `centre`) and normals, in a GL
+  // buffer: the library's TileSurfaceGrid of the grid's corners.
+  struct TileMesh {
+    GLuint buffer = 0;
+    glm::dvec3 centre;      // ECEF metres
+    std::uint64_t used = 0;  // the last frame that drew it
+  };
+  // Meshes kept for tiles not drawn this frame (about 1200 x 24 bytes each).
+  static constexpr std::size_t kKeptMeshes = 8192;
   Pool MakePool(const std::optional<PoolSpec>& spec, bool imagery);
   void BuildMesh();
+  // The mesh of `key`, made on first use.
+  const TileMesh& Mesh(const TileKey& key);
+  // Deletes the least recently drawn meshes beyond `keep` (never this
+  // frame's).
+  void DropOldMeshes(std::size_t keep);
 
   Body body_;
   Mapping mapping_;
@@ -110,6 +126,10 @@ class Renderer {
   GLuint program_ = 0, vertex_array_ = 0, vertex_buffer_ = 0, index_buffer_ = 0;
   GLuint framebuffer_ = 0, colour_ = 0, depth_ = 0;
   GLsizei surface_indices_ = 0, skirt_indices_ = 0;
+  int vertices_per_tile_ = 0;
+  std::unordered_map<std::uint64_t, TileMesh> meshes_;
+  std::uint64_t frame_ = 0;
+  TileGrid grid_;  // reused by Mesh
   Pool elevation_, imagery_;
   bool has_elevation_ = false, has_imagery_ = false;
   bool statistics_ = false;  // ARB_pipeline_statistics_query
@@ -127,13 +147,5 @@ struct ShaderStage {
 /// Compiles and links `stages` into a program. Throws std::runtime_error
 /// with the compiler's or linker's log, naming `what`.
 GLuint CompileProgram(const std::vector<ShaderStage>& stages, const std::string& what);
-
-/// The text that starts every shader using the mapping: "#version 450 core"
-/// and the PLANET_MAPPING define for `mapping`'s method (mapping.glsl).
-std::string ShaderPrelude(const Mapping& mapping);
-
-/// Sets the u_mapping uniform (c, k1 as floats) of `program`, which must be
-/// in use.
-void SetMappingUniform(GLuint program, const Mapping& mapping);
 
 }  // namespace planet::view

@@ -4,8 +4,6 @@
 
 namespace planet::view::shaders {
 
-/// shaders/mapping.glsl: the cube mappings, forward and inverse.
-extern const char* const kMapping;
 /// shaders/terrain.vert: places a tile's mesh on the body.
 extern const char* const kTerrainVertex;
 /// shaders/terrain.frag: imagery or height ramp, lighting.

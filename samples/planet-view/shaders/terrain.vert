@@ -1,19 +1,17 @@
-// Places one tile's mesh on the body (compiled after mapping.glsl).
+// Places one tile's mesh on the body.
 //
 // A vertex at grid position g in [0, 1]^2 of the tile (x right, y down, as
-// the tile's image) sits at adjusted (u', v') of the tile's square; the
-// mapping's inverse gives the standard (u, v), the face frame the direction
-// d, and the ray from the centre along d meets the ellipsoid at the surface
-// point P0 (coords.h steps 5 -> 2). The height, sampled from the elevation
-// tile in use, moves it along the ellipsoid normal. Skirt vertices (z = 1)
-// hang u_skirt metres lower.
+// the tile's image) comes with its surface point P0 and ellipsoid normal,
+// which the library placed (planet/tile_geometry.h, TileSurfaceGrid of the
+// grid's corners: coords.h steps 5 -> 2), P0 relative to the tile's centre.
+// The height, sampled from the elevation tile in use, moves it along the
+// normal. Skirt vertices (z = 1) hang u_skirt metres lower.
 
-layout(location = 0) in vec3 a_grid;  // (gx, gy, 1 on skirt vertices)
+layout(location = 0) in vec3 a_grid;      // (gx, gy, 1 on skirt vertices)
+layout(location = 1) in vec3 a_position;  // P0 - the tile's centre, metres (ECEF axes)
+layout(location = 2) in vec3 a_normal;    // unit ellipsoid normal at P0
 
-uniform vec3 u_face_normal, u_face_u, u_face_v;  // the face's frame (coords.h)
-uniform vec4 u_tile_uv;           // u'_min, u'_max, v'_min, v'_max
-uniform vec2 u_radii;             // a, b: equatorial and polar radius, metres
-uniform vec3 u_eye_high, u_eye_low;  // the eye, ECEF metres: high + low
+uniform vec3 u_centre;            // the tile's centre - the eye, metres
 uniform mat4 u_view_projection;   // eye-relative ECEF -> clip space
 uniform float u_exaggeration;
 uniform float u_skirt;            // metres
@@ -29,14 +27,6 @@ out vec3 v_normal;        // ellipsoid normal
 out vec3 v_surface;       // P0 - eye, metres (the fragment shader's tangents)
 out vec2 v_grid;          // g
 out float v_height;       // height of the data (not exaggerated), metres
-
-// The surface point (height 0) at adjusted (u', v') of the tile's face.
-vec3 SurfacePoint(vec2 adjusted) {
-  vec2 st = AdjustInverse(adjusted);
-  vec3 d = u_face_normal + st.x * u_face_u + st.y * u_face_v;
-  vec3 q = d / vec3(u_radii.x, u_radii.x, u_radii.y);
-  return d * inversesqrt(dot(q, q));
-}
 
 // Height at stored pixel position p (pixel-is-area: texel i covers [i, i+1)),
 // bilinear over the taps with data, as PyramidSampler does; 0 without data.
@@ -62,10 +52,7 @@ float Height(vec2 p) {
 
 void main() {
   vec2 g = a_grid.xy;
-  vec2 adjusted = vec2(mix(u_tile_uv.x, u_tile_uv.y, g.x), mix(u_tile_uv.w, u_tile_uv.z, g.y));
-  vec3 p0 = SurfacePoint(adjusted);
-  vec3 n = normalize(p0 / vec3(u_radii.x * u_radii.x, u_radii.x * u_radii.x, u_radii.y * u_radii.y));
-
+  vec3 n = a_normal;
   v_elevation_px = vec2(g.x * u_elevation_pixels.x + u_elevation_pixels.y,
                         g.y * u_elevation_pixels.z + u_elevation_pixels.w);
   v_imagery_px = vec2(g.x * u_imagery_pixels.x + u_imagery_pixels.y,
@@ -74,8 +61,9 @@ void main() {
   v_height = h;
   v_normal = n;
   v_grid = g;
-  // Eye-relative, so that the eye's large coordinates cancel in two steps.
-  v_surface = (p0 - u_eye_high) - u_eye_low;
+  // Eye-relative: the tile's offset from the eye is taken in double
+  // precision on the CPU, so that only metres-scale numbers meet here.
+  v_surface = a_position + u_centre;
   vec3 relative = v_surface + (h * u_exaggeration - a_grid.z * u_skirt) * n;
   gl_Position = u_view_projection * vec4(relative, 1.0);
 }
