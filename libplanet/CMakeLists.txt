@@ -20,6 +20,7 @@ add_library(planet
   src/beneath.cc
   src/publish.cc
   src/pyramid.cc
+  src/level_loop.cc
   src/build_setup.cc
   src/build_record.cc
   src/build_options.cc
