@@ -9,18 +9,13 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
-#include <cerrno>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
-#include <exception>
 #include <filesystem>
-#include <fstream>
 #include <limits>
 #include <mutex>
 #include <optional>
-#include <sstream>
 #include <tuple>
 #include <unordered_map>
 #include <unordered_set>
@@ -28,7 +23,6 @@
 #include "planet/image_io.h"
 #include "mip.h"
 #include "parallel.h"
-#include "build_record.h"
 #include "pyramid_build.h"
 #include "pyramid_sample.h"
 #include "srgb.h"

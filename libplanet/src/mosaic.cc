@@ -138,6 +138,11 @@ std::unique_ptr<RasterMosaic> RasterMosaic::Of(std::shared_ptr<const RasterSourc
   m->options_ = options;
   m->options_.max_open = std::max<std::size_t>(1, options.max_open);
   m->AddInput(input, source->spec());
+  // A source placed by RasterOpenOptions::extent: recorded as such, so that
+  // a reopening (add) places the file the same way.
+  if (source->spec().geo.crs == "RasterOpenOptions::extent" && !m->options_.raster.extent) {
+    m->options_.raster.extent = m->infos_.front().extent;
+  }
   m->Finish();
   // Open from the start, and never closed: the only input, within max_open.
   m->open_->lru.Insert(0, std::move(source), 1, /*miss=*/false);
@@ -159,6 +164,7 @@ int RasterMosaic::vertical_shift(std::size_t i) const {
 
 std::shared_ptr<const RasterSource> RasterMosaic::Acquire(std::size_t i) const {
   OpenInputs& o = *open_;
+  int how = 0;
   std::shared_ptr<const RasterSource> source = o.lru.GetOrLoad(i, [&] {
     // Opened once however many threads ask at the same time.
     RasterOpenOptions ro = options_.raster;
@@ -177,10 +183,12 @@ std::shared_ptr<const RasterSource> RasterMosaic::Acquire(std::size_t i) const {
     std::lock_guard lock(o.mutex);
     ++o.opens;
     return std::pair{std::move(shared), std::size_t{1}};
-  });
-  const std::size_t open_now = o.lru.stats().entries;
-  std::lock_guard lock(o.mutex);
-  o.peak = std::max(o.peak, open_now);
+  }, &how);
+  if (how == 2) {  // opened: the count of open inputs may have grown
+    const std::size_t open_now = o.lru.stats().entries;
+    std::lock_guard lock(o.mutex);
+    o.peak = std::max(o.peak, open_now);
+  }
   return source;
 }
 

@@ -69,11 +69,6 @@ BuildResult BuildPyramid(const RasterSource& source, const Body& body, const Map
   MosaicInput input{o.input_path.empty() ? source.spec().path : o.input_path, o.vertical};
   MosaicOptions mo;
   mo.output_vertical = o.vertical;
-  if (source.spec().geo.crs == "RasterOpenOptions::extent") {
-    const RasterSpec& s = source.spec();
-    mo.raster.extent = Extent{s.geo.west, s.geo.north - s.height * s.geo.lat_step,
-                              s.geo.west + s.width * s.geo.lon_step, s.geo.north};
-  }
   const std::unique_ptr<RasterMosaic> mosaic = RasterMosaic::Of(
       std::shared_ptr<const RasterSource>(std::shared_ptr<void>(), &source), input, mo);
   return BuildPyramid(*mosaic, body, mapping, o);

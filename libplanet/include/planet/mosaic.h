@@ -112,7 +112,9 @@ class RasterMosaic {
   /// caller made): its pixels are read through `source`, which is never
   /// reopened; `input` says what to record for it (`path`: the file whose
   /// size and CRC-32 a build records, usually source->spec().path) and its
-  /// vertical datum. Throws InputError as Open does for that input.
+  /// vertical datum. A source placed by RasterOpenOptions::extent gives
+  /// the options that extent (unless they have one). Throws InputError as
+  /// Open does for that input.
   static std::unique_ptr<RasterMosaic> Of(std::shared_ptr<const RasterSource> source,
                                           const MosaicInput& input,
                                           const MosaicOptions& options = {});
