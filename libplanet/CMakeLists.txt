@@ -33,6 +33,7 @@ add_library(planet
   src/pyramid_sample.cc
   src/pyramid_mosaic.cc
   src/mosaic.cc
+  src/mosaic_run.cc
   src/vertical.cc
   src/tile_cache.cc
   src/tile_source.cc

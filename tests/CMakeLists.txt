@@ -108,6 +108,8 @@ endif()
 # Many inputs: vertical datums, mosaics, builds over them, add.
 planet_test(mosaic_test mosaic_test.cc)
 target_link_libraries(mosaic_test PRIVATE planet_geotiff)
+planet_test(mosaic_run_test mosaic_run_test.cc)
+target_link_libraries(mosaic_run_test PRIVATE planet_geotiff)
 if(PLANET_BUILD_TOOLS)
   # The corpus of broken inputs (tests/data/bad/) and what build says of each.
   planet_cli_test(cli_bad_input_test cli_bad_input_test.cc)

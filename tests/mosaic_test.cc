@@ -219,24 +219,30 @@ TEST_F(MosaicTest, InputsMustBeOfOneKind) {
   }
 }
 
-class SeamTest : public MosaicTest, public ::testing::WithParamInterface<std::pair<double, double>> {};
+class SeamTest : public MosaicTest,
+                 public ::testing::WithParamInterface<std::tuple<double, double, bool>> {};
 
-// Two inputs that abut along a meridian give the single raster's values
-// (within the one-sided interpolation next to the seam) with no gap: near
-// the equator, and on the north face where the seam is its diagonal (steps
-// between output pixels there cross the east input's west edge, where its
-// x coordinate wraps by 360 degrees: a footprint must not span the wrap).
+// Two inputs on one grid that abut along a meridian give the single
+// raster's values exactly (they are one source: taps read across the
+// seam): near the equator, and on the north face where the seam is its
+// diagonal. Two inputs on different grids (the east one's origin a third
+// of a pixel off) leave no gap and differ from the single raster only
+// within the one-sided interpolation next to the seam (steps between
+// output pixels on the north face cross the east input's west edge, where
+// its x coordinate wraps by 360 degrees: a footprint must not span the wrap).
 TEST_P(SeamTest, AbuttingInputsLeaveNoGapAtTheSeam) {
-  const auto [west_lon, north] = GetParam();
+  const auto [west_lon, north, shifted] = GetParam();
   const std::string whole = Write("whole.tif", west_lon, north, 200, 100, 0.1, Plane);
   const std::string west = Write("west.tif", west_lon, north, 100, 100, 0.1, Plane);
-  const std::string east = Write("east.tif", west_lon + 10, north, 100, 100, 0.1, Plane);
+  const double east_west = west_lon + 10 + (shifted ? 0.1 / 3 : 0.0);
+  const std::string east = Write("east.tif", east_west, north, 100, 100, 0.1, Plane);
   PyramidBuildOptions o = Options("single");
   o.max_level = 4;
   const auto single = RasterMosaic::Open({{whole}});
   BuildPyramid(*single, Body(), Mapping(), o);
   o.output = Path("mosaic");
   const auto mosaic = RasterMosaic::Open({{west}, {east}});
+  EXPECT_EQ(mosaic->source_count(), shifted ? 2u : 1u);
   BuildPyramid(*mosaic, Body(), Mapping(), o);
   const auto a = TileStore::Open(Path("single")), b = TileStore::Open(Path("mosaic"));
   EXPECT_TRUE(VerifyPyramid(*b).empty());
@@ -246,21 +252,33 @@ TEST_P(SeamTest, AbuttingInputsLeaveNoGapAtTheSeam) {
     const TileKey key = TileKey::FromId(id);
     const TileImage ta = *a->ReadTile(key), tb = *b->ReadTile(key);
     for (std::size_t k = 0; k < ta.values.size(); ++k) {
-      ASSERT_EQ(ta.values[k] == ta.values[k], tb.values[k] == tb.values[k]) << key.ToString();
-      if (ta.values[k] != ta.values[k]) continue;
+      if (!shifted) {
+        ASSERT_EQ(std::isnan(ta.values[k]), std::isnan(tb.values[k])) << key.ToString();
+      }
+      if (std::isnan(ta.values[k]) && std::isnan(tb.values[k])) continue;
+      if (std::isnan(ta.values[k]) || std::isnan(tb.values[k])) {
+        // The shifted east input ends a third of a pixel east of the whole.
+        EXPECT_TRUE(shifted) << key.ToString();
+        continue;
+      }
       ++valid;
-      identical += std::fabs(ta.values[k] - tb.values[k]) <= 0.01f;
+      identical += ta.values[k] == tb.values[k];
       // The plane's gradient (10 per degree of longitude) over about one
       // input pixel, or a footprint of a few near the pole.
       EXPECT_NEAR(ta.values[k], tb.values[k], 2.0) << key.ToString();
     }
   }
   EXPECT_GT(valid, 4000u);
-  EXPECT_GT(identical, valid * 9 / 10);  // only next to the seam do they differ more
+  if (shifted) {
+    EXPECT_GT(identical, 0u);  // the west input's pixels away from the seam
+  } else {
+    EXPECT_EQ(identical, valid);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Meridians, SeamTest,
-                         ::testing::Values(std::pair{0.0, 10.0}, std::pair{-145.0, 80.0}));
+                         ::testing::Values(std::tuple{0.0, 10.0, false}, std::tuple{-145.0, 80.0, false},
+                                           std::tuple{0.0, 10.0, true}, std::tuple{-145.0, 80.0, true}));
 
 // The two BuildPyramid entry points are one build: one source is a mosaic
 // of one input, manifest (inputs and vertical datum included) and tiles
@@ -353,14 +371,16 @@ TEST_F(MosaicTest, AMosaicOfAnOpenSourceNeverReopensIt) {
 
 TEST_F(MosaicTest, TilesReadOnlyTheInputsThatMeetThem) {
   std::vector<MosaicInput> inputs;
-  for (int k = 0; k < 6; ++k) {  // six 10 x 10 degree inputs in a row
-    inputs.push_back({Write("in" + std::to_string(k) + ".tif", -30 + 10 * k, 40, 10, 10, 1,
-                            Plane)});
+  for (int k = 0; k < 6; ++k) {  // six 10 x 10 degree inputs in a row, on two grids by turns
+    const double step = k % 2 ? 0.5 : 1;
+    inputs.push_back({Write("in" + std::to_string(k) + ".tif", -30 + 10 * k, 40,
+                            static_cast<int>(10 / step), static_cast<int>(10 / step), step, Plane)});
   }
   MosaicOptions mo;
   mo.max_open = 2;
   mo.raster.cache_bytes = std::size_t(8) << 20;
   const auto m = RasterMosaic::Open(inputs, mo);
+  ASSERT_EQ(m->source_count(), 6u);  // no two neighbours in priority share a grid
   const MosaicTileIndex index(*m, Body(), Mapping(), 3);
   // A tile that only the first input meets reads only the first input.
   const TileKey first = index.TilesOf(0)[3].front();

@@ -4,6 +4,7 @@
 #include "planet/pyramid.h"
 
 #include "byte_lru.h"
+#include "mosaic_run.h"
 
 #include <algorithm>
 #include <cmath>
@@ -49,6 +50,12 @@ struct RasterMosaic::OpenInputs {
   std::mutex mutex;
   std::vector<RasterCacheStats> closed;  // per input, of its closed sources
   std::size_t opens = 0, peak = 0;
+};
+
+struct RasterMosaic::Sources {
+  std::vector<std::shared_ptr<const detail::MosaicRun>> runs;  // by priority
+  std::vector<std::shared_ptr<const RasterSource>> rasters;    // of runs of 2 or more; else null
+  std::vector<std::size_t> of_input;
 };
 
 RasterMosaic::~RasterMosaic() = default;
@@ -114,6 +121,45 @@ void RasterMosaic::Finish() {
   rank_.resize(n);
   for (std::size_t r = 0; r < n; ++r) rank_[by_priority_[r]] = r;
   open_ = std::make_shared<OpenInputs>(options_.max_open, n);
+
+  // The sources: runs of inputs on one grid, and the block budgets.
+  sources_ = std::make_unique<Sources>();
+  Sources& src = *sources_;
+  src.of_input.resize(n);
+  std::size_t multi = 0;
+  for (detail::MosaicRun& run : detail::FindRuns(infos_, by_priority_)) {
+    for (const std::size_t i : run.inputs) src.of_input[i] = src.runs.size();
+    multi += run.inputs.size() > 1 ? 1 : 0;
+    src.runs.push_back(std::make_shared<const detail::MosaicRun>(std::move(run)));
+  }
+  const std::size_t budget = options_.raster.cache_bytes;
+  const std::size_t slots = std::min(options_.max_open, n);
+  const std::size_t inputs_budget = multi > 0 ? budget / 2 : budget;
+  input_cache_bytes_ = std::max<std::size_t>(std::size_t(1) << 20, inputs_budget / slots);
+  src.rasters.resize(src.runs.size());
+  for (std::size_t s = 0; s < src.runs.size(); ++s) {
+    if (src.runs[s]->inputs.size() < 2) continue;
+    src.rasters[s] = detail::MakeRunSource(
+        src.runs[s], [this](std::size_t i) { return Acquire(i); },
+        std::max<std::size_t>(std::size_t(1) << 20, (budget - inputs_budget) / multi));
+  }
+}
+
+std::size_t RasterMosaic::source_count() const { return sources_->runs.size(); }
+
+std::size_t RasterMosaic::source_of(std::size_t i) const { return sources_->of_input[i]; }
+
+const std::vector<std::size_t>& RasterMosaic::source_inputs(std::size_t s) const {
+  return sources_->runs[s]->inputs;
+}
+
+const MosaicInputInfo& RasterMosaic::source_info(std::size_t s) const {
+  return sources_->runs[s]->info;
+}
+
+std::shared_ptr<const RasterSource> RasterMosaic::AcquireSource(std::size_t s) const {
+  if (const auto& raster = sources_->rasters[s]) return raster;
+  return Acquire(sources_->runs[s]->inputs.front());
 }
 
 std::unique_ptr<RasterMosaic> RasterMosaic::Open(const std::vector<MosaicInput>& inputs,
@@ -168,9 +214,7 @@ std::shared_ptr<const RasterSource> RasterMosaic::Acquire(std::size_t i) const {
   std::shared_ptr<const RasterSource> source = o.lru.GetOrLoad(i, [&] {
     // Opened once however many threads ask at the same time.
     RasterOpenOptions ro = options_.raster;
-    const std::size_t slots = std::min(options_.max_open, infos_.size());
-    ro.cache_bytes =
-        std::max<std::size_t>(std::size_t(1) << 20, options_.raster.cache_bytes / slots);
+    ro.cache_bytes = input_cache_bytes_;
     ro.warn = nullptr;  // warned when the mosaic was opened
     std::unique_ptr<RasterSource> opened = RasterSource::Open(infos_[i].input.path, ro);
     // Its counts join the closed ones when it closes (unless the mosaic
@@ -284,13 +328,13 @@ struct GridRect {
   int i0, i1, j0, j1;
 };
 
-// The pixels of `grid` that `info`'s extent can reach: the geodetic
+// The pixels of `grid` that a source's extent (`info`) can reach: the geodetic
 // positions of every 8th pixel centre (and the last) are tested against the
 // extent grown by the largest step between neighbouring test points (so no
 // pixel between test points is missed) and an input pixel (its filter's
 // reach); the rectangle of the test points inside, grown by 8 pixels. The
 // whole grid for a global input; empty when no test point is inside.
-GridRect InputRect(const MosaicInputInfo& info, const Body& body, const Mapping& mapping,
+GridRect SourceRect(const MosaicInputInfo& info, const Body& body, const Mapping& mapping,
                     const FaceGrid& grid) {
   const GridRect all{0, grid.width, 0, grid.height};
   if (info.global) return all;
@@ -366,7 +410,14 @@ void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inp
       }
     }
   };
-  if (inputs.empty()) {
+  // The sources of `inputs`, in their order (a run's inputs are
+  // consecutive in priority: it comes where its first listed one does).
+  std::vector<std::size_t> sources;
+  for (const std::size_t i : inputs) {
+    const std::size_t s = mosaic.source_of(i);
+    if (std::find(sources.begin(), sources.end(), s) == sources.end()) sources.push_back(s);
+  }
+  if (sources.empty()) {
     for_wanted([&](int i, int j) {
       std::fill_n(out + (static_cast<std::size_t>(j) * grid.width + i) * channels, channels, kNaN);
     });
@@ -376,8 +427,8 @@ void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inp
   thread_local std::vector<float> values, covered, coverage, undulation;
   // Converts the values of `input` at pixels `part` of the grid to the
   // output datum.
-  auto shift = [&](std::size_t input, std::span<const PixelRect> part, float* v) {
-    const int sign = mosaic.vertical_shift(input);
+  auto shift = [&](std::size_t source, std::span<const PixelRect> part, float* v) {
+    const int sign = mosaic.vertical_shift(mosaic.source_inputs(source).front());
     if (sign == 0) return;
     ResampleOptions go = options;
     go.filter = ResampleFilter::kBilinear;
@@ -392,24 +443,24 @@ void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inp
       }
     }
   };
-  if (inputs.size() == 1) {
-    const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[0]);
+  if (sources.size() == 1) {
+    const std::shared_ptr<const RasterSource> source = mosaic.AcquireSource(sources[0]);
     if (rects.empty()) {
       Resample(*source, body, mapping, grid, options, out);
     } else {
       ResamplePixels(*source, body, mapping, grid, options, rects, out);
     }
-    shift(inputs[0], wanted, out);
+    shift(sources[0], wanted, out);
     return;
   }
-  // Each input in turn fills what those before leave uncovered: a pixel
-  // covered c so far takes min(its coverage, 1 - c) of the next input's
-  // value (exact for inputs that abut, whose footprints' valid samples do
-  // not overlap, and for inputs that overlap wholly, where the first wins).
-  // Each input's values are those of the whole grid (ResamplePixels), at
-  // the pixels wanted, still uncovered and within its extent's reach
-  // (InputRect) only: a pixel's value does not depend on which others are
-  // computed.
+  // Each source in turn fills what those before leave uncovered: a pixel
+  // covered c so far takes min(its coverage, 1 - c) of the next source's
+  // value (exact for sources that abut, whose footprints' valid samples do
+  // not overlap, and for sources that overlap wholly, where the first
+  // wins). Each source's values are those of the whole grid
+  // (ResamplePixels), at the pixels wanted, still uncovered and within its
+  // extent's reach (SourceRect) only: a pixel's value does not depend on
+  // which others are computed.
   constexpr float kFull = 1 - 1e-6f;
   for_wanted([&](int i, int j) {
     std::fill_n(out + (static_cast<std::size_t>(j) * grid.width + i) * channels, channels, kNaN);
@@ -418,8 +469,8 @@ void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inp
   values.resize(pixels * channels);
   coverage.resize(pixels);
   std::vector<PixelRect> part;
-  for (std::size_t k = 0; k < inputs.size(); ++k) {
-    const GridRect reach = InputRect(mosaic.info(inputs[k]), body, mapping, grid);
+  for (const std::size_t s : sources) {
+    const GridRect reach = SourceRect(mosaic.source_info(s), body, mapping, grid);
     part.clear();
     for (const PixelRect& r : wanted) {
       // The rectangle of this one's pixels still uncovered, within reach.
@@ -437,9 +488,9 @@ void ResampleMosaic(const RasterMosaic& mosaic, std::span<const std::size_t> inp
       if (x0 < x1) part.push_back({x0, y0, x1, y1});
     }
     if (part.empty()) continue;
-    const std::shared_ptr<const RasterSource> source = mosaic.Acquire(inputs[k]);
+    const std::shared_ptr<const RasterSource> source = mosaic.AcquireSource(s);
     ResampleCoverage(*source, body, mapping, grid, options, values.data(), coverage.data(), part);
-    shift(inputs[k], part, values.data());
+    shift(s, part, values.data());
     for (const PixelRect& r : part) {
       for (int j = r.y0; j < r.y1; ++j) {
         for (int i = r.x0; i < r.x1; ++i) {

@@ -11,6 +11,7 @@
 
 #include "planet/pyramid.h"
 #include "build_record.h"
+#include "mosaic_run.h"
 #include "pyramid_build.h"
 
 namespace planet {
@@ -54,6 +55,40 @@ std::vector<TileKey> SortedUnique(std::vector<TileKey> v) {
   std::sort(v.begin(), v.end());
   v.erase(std::unique(v.begin(), v.end()), v.end());
   return v;
+}
+
+// The deepest tiles whose values can depend on `info`'s pixels: those
+// meeting its extent grown by the filter's reach. A tap lies within the
+// filter's radius (nearest 0.5, bilinear 1, bicubic 2 input pixels) of a
+// sample point, a sample point within its output pixel, and interpolated
+// coordinates within max_coordinate_error of the exact ones: the margin is
+// that many input pixels plus one, and two output pixels (an output pixel
+// spans at most twice its share of a face's 90 degrees on every mapping).
+std::vector<TileKey> TilesInReach(const MosaicInputInfo& info, const ResampleOptions& r,
+                                  const Body& body, const Mapping& mapping, int tile_size,
+                                  int level) {
+  if (info.global) return PyramidTiles(body, mapping, info.extent, true, level)[level];
+  const double radius = r.filter == ResampleFilter::kNearest   ? 0.5
+                        : r.filter == ResampleFilter::kBicubic ? 2.0
+                                                               : 1.0;
+  const double input_px = std::max(info.spec.geo.lat_step, info.spec.geo.lon_step);
+  const double output_px = 2 * 90.0 / (static_cast<double>(tile_size) * std::ldexp(1.0, level));
+  const double margin = (radius + 1 + r.max_coordinate_error) * input_px + 2 * output_px;
+  Extent e = info.extent;
+  e.south = std::max(-90.0, e.south - margin);
+  e.north = std::min(90.0, e.north + margin);
+  const double polemost = std::max(std::fabs(e.south), std::fabs(e.north));
+  const double dlon = polemost < 89.9 ? margin / std::cos(polemost * std::acos(-1.0) / 180) : 360;
+  bool whole = e.east - e.west + 2 * dlon >= 360;
+  if (!whole) {
+    e.west -= dlon;
+    e.east += dlon;
+  }
+  if (whole) {
+    e.west = -180;
+    e.east = 180;
+  }
+  return PyramidTiles(body, mapping, e, false, level)[level];
 }
 
 }  // namespace
@@ -162,8 +197,10 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
     return result;
   }
 
-  // Changed interiors: the deepest tiles the new inputs meet, and their
-  // ancestors, where tiles hold the interiors the build used (float32
+  // Changed interiors: the deepest tiles within the filter's reach of the
+  // new inputs (TilesInReach: pieces on the grid of others are read across
+  // their cuts), and their ancestors, where tiles hold the interiors the
+  // build used (float32
   // exactly; int16 and alpha-less imagery rounded before use:
   // detail::RoundToStored). Imagery with alpha does not (a transparent pixel
   // and no data are stored alike): there every tile is made again.
@@ -174,8 +211,36 @@ AddResult AddToPyramid(const PyramidAddOptions& o) {
   if (lossless) {
     std::vector<TileKey> deep;
     for (std::size_t i = old_count; i < all.size(); ++i) {
-      const auto& t = setup.index->TilesOf(i)[max_level];
-      deep.insert(deep.end(), t.begin(), t.end());
+      for (const TileKey& t : TilesInReach(mosaic->info(i), po.resample, body, mapping,
+                                           format.layout.tile_size, max_level)) {
+        if (Contains(tiles[max_level], t)) deep.push_back(t);
+      }
+    }
+    // An old input whose run's raster the new inputs move (another origin
+    // or period: they join its run, fill its last gap, or extend its box
+    // westward) reads its pixels at other coordinates: its tiles change too.
+    std::vector<MosaicInputInfo> old_infos;
+    for (std::size_t i = 0; i < old_count; ++i) old_infos.push_back(mosaic->info(i));
+    std::vector<std::size_t> old_priority;
+    for (const std::size_t i : mosaic->by_priority()) {
+      if (i < old_count) old_priority.push_back(i);
+    }
+    const std::vector<detail::MosaicRun> old_runs = detail::FindRuns(old_infos, old_priority);
+    for (const detail::MosaicRun& run : old_runs) {
+      const GeoReference& was = run.info.spec.geo;
+      const int was_period = was.PeriodColumns(run.info.spec.width);
+      for (const std::size_t i : run.inputs) {
+        const RasterSpec& now = mosaic->source_info(mosaic->source_of(i)).spec;
+        if (now.geo.west == was.west && now.geo.north == was.north &&
+            now.geo.lon_step == was.lon_step && now.geo.lat_step == was.lat_step &&
+            now.geo.PeriodColumns(now.width) == was_period) {
+          continue;
+        }
+        for (const TileKey& t : TilesInReach(mosaic->info(i), po.resample, body, mapping,
+                                             format.layout.tile_size, max_level)) {
+          if (Contains(tiles[max_level], t)) deep.push_back(t);
+        }
+      }
     }
     changed[max_level] = SortedUnique(std::move(deep));
     for (int l = max_level - 1; l >= 0; --l) {

@@ -1,7 +1,8 @@
 // RasterSource: opening a raster (its spec, georeferencing and decoding
-// tables) and its block cache. The pixels come from one of three back ends:
-// a TIFF mapped in place or decoded by libtiff (raster_tiff.h), or any
-// image OpenImageIO reads (the module, oiio_module.h); decoded blocks live
+// tables) and its block cache. The pixels come from one of four back ends:
+// a TIFF mapped in place or decoded by libtiff (raster_tiff.h), any image
+// OpenImageIO reads (the module, oiio_module.h), or a function that gives
+// them (FromReader: e.g. a mosaic's pieces as one raster); decoded blocks live
 // in a BlockPool (block_pool.h) and the cache is the library's ByteLru.
 #include "planet/raster.h"
 
@@ -155,6 +156,9 @@ struct RasterSource::Impl {
   // key's, or its band's for a whole band, modulo their number).
   std::unique_ptr<TiffPixels> decoded;
   std::array<std::mutex, 16> region_mutex;
+  // A raster whose pixels a function gives (FromReader): each block is one
+  // call, into its slot (a region's lock is its key's).
+  RegionReader reader;
   // Memory for the blocks of decoded reads (all but mapped files).
   std::shared_ptr<BlockPool> pool;
 
@@ -326,6 +330,30 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
                                  : spec.type == SampleType::kUInt8 && spec.channels >= 3;
   spec.srgb = spec.imagery && options.linear_light;
 
+  source->InitDecoding();
+
+  // Blocks: see BlockSizeFor.
+  source->block_size_ = BlockSizeFor(spec.tiled, spec.tile_width, spec.tile_height);
+  {
+    const std::size_t stored_sample = spec.type == SampleType::kFloat64 ? 4 : StoredSampleBytes(spec.type);
+    impl.pool = std::make_shared<BlockPool>(static_cast<std::size_t>(source->block_size_) *
+                                            source->block_size_ * spec.channels * stored_sample);
+  }
+  if (spec.format == "tiff" && !impl.decoded) {
+    impl.mapped = premapped ? premapped : MappedPixels::Map(path, spec, source->block_size_);
+    if (impl.mapped) impl.budget = std::min(impl.budget, kMappedCacheBytes);
+    if (impl.mapped && !impl.mapped->tiled()) {
+      impl.bands.resize((spec.height + source->block_size_ - 1) / source->block_size_);
+    }
+  }
+  impl.cache = std::make_unique<internal::ByteLru<long long, RasterBlock>>(
+      std::max(impl.budget, impl.pool->slot_bytes()));
+  return source;
+}
+
+void RasterSource::InitDecoding() {
+  const RasterSpec& spec = spec_;
+  Impl& impl = *impl_;
   // Decoding tables for 8- and 16-bit samples.
   if (spec.type == SampleType::kUInt8 || spec.type == SampleType::kUInt16 ||
       spec.type == SampleType::kInt16) {
@@ -348,7 +376,7 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
       impl.lut[code] = std::isfinite(v) ? v : kNaN;
     }
   }
-  PixelDecoder& d = *source->decoder_;
+  PixelDecoder& d = *decoder_;
   d.lut = impl.lut.empty() ? nullptr : impl.lut.data();
   d.alpha_lut = impl.alpha_lut.empty() ? nullptr : impl.alpha_lut.data();
   d.channels = spec.channels;
@@ -363,21 +391,44 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
       std::none_of(impl.alpha_lut.begin(), impl.alpha_lut.end(), [](float v) { return std::isnan(v); });
   d.scale = static_cast<float>(spec.scale);
   d.offset = static_cast<float>(spec.offset);
+}
 
-  // Blocks: see BlockSizeFor.
-  source->block_size_ = BlockSizeFor(spec.tiled, spec.tile_width, spec.tile_height);
-  {
-    const std::size_t stored_sample = spec.type == SampleType::kFloat64 ? 4 : StoredSampleBytes(spec.type);
-    impl.pool = std::make_shared<BlockPool>(static_cast<std::size_t>(source->block_size_) *
-                                            source->block_size_ * spec.channels * stored_sample);
+std::unique_ptr<RasterSource> RasterSource::FromReader(RasterSpec spec, RegionReader read,
+                                                       std::size_t cache_bytes) {
+  const std::string what = "RasterSource::FromReader (" + Quote(spec.path) + "): ";
+  constexpr int kMaxReaderSide = 1 << 30;
+  if (spec.width < 1 || spec.height < 1 || spec.width > kMaxReaderSide ||
+      spec.height > kMaxReaderSide) {
+    throw std::invalid_argument(what + "size " + std::to_string(spec.width) + " x " +
+                                std::to_string(spec.height) + " (each side must be 1..2^30)");
   }
-  if (spec.format == "tiff" && !impl.decoded) {
-    impl.mapped = premapped ? premapped : MappedPixels::Map(path, spec, source->block_size_);
-    if (impl.mapped) impl.budget = std::min(impl.budget, kMappedCacheBytes);
-    if (impl.mapped && !impl.mapped->tiled()) {
-      impl.bands.resize((spec.height + source->block_size_ - 1) / source->block_size_);
-    }
+  if (spec.channels < 1 || spec.channels > 4) {
+    throw std::invalid_argument(what + std::to_string(spec.channels) + " channels (1..4)");
   }
+  if (spec.type == SampleType::kFloat64) {
+    throw std::invalid_argument(what + "float64 samples (give float32)");
+  }
+  if (spec.imagery && spec.type != SampleType::kUInt8 && spec.type != SampleType::kFloat32) {
+    throw std::invalid_argument(what + "imagery must be uint8 or float32");
+  }
+  if (!spec.imagery) spec.srgb = false;
+  const GeoReference& g = spec.geo;
+  if (!(g.lon_step > 0) || !(g.lat_step > 0) || !std::isfinite(g.lon_step) ||
+      !std::isfinite(g.lat_step) || !std::isfinite(g.west) || !std::isfinite(g.north)) {
+    throw std::invalid_argument(what + "steps must be positive and finite, the origin finite");
+  }
+  if (!read) throw std::invalid_argument(what + "no reader");
+  std::unique_ptr<RasterSource> source(new RasterSource());
+  source->spec_ = std::move(spec);
+  source->spec_.tiled = false;
+  Impl& impl = *source->impl_;
+  impl.reader = std::move(read);
+  impl.file_sample_bytes = StoredSampleBytes(source->spec_.type);
+  source->InitDecoding();
+  source->block_size_ = 256;
+  impl.pool = std::make_shared<BlockPool>(static_cast<std::size_t>(256) * 256 *
+                                          source->spec_.channels * impl.file_sample_bytes);
+  impl.budget = cache_bytes;
   impl.cache = std::make_unique<internal::ByteLru<long long, RasterBlock>>(
       std::max(impl.budget, impl.pool->slot_bytes()));
   return source;
@@ -448,11 +499,12 @@ std::shared_ptr<const RasterBlock> RasterSource::Impl::ReadBlocks(const RasterSp
   // What to read: tiled files read the block's own tiles where the block is
   // whole tiles; other files read the whole band of rows (every block in it)
   // at once, since decoding a strip or JPEG costs the full width anyway.
-  const bool by_tiles = spec.tiled && b % spec.tile_width == 0 && b % spec.tile_height == 0;
+  const bool by_tiles =
+      reader || (spec.tiled && b % spec.tile_width == 0 && b % spec.tile_height == 0);
   // One reader of a region at a time: OpenImageIO's reader is one handle
   // (all reads in turn); libtiff's decoder reads different regions at once.
   std::unique_lock<std::mutex> io =
-      decoded ? std::unique_lock(region_mutex[static_cast<std::size_t>(
+      decoded || reader ? std::unique_lock(region_mutex[static_cast<std::size_t>(
                                           by_tiles ? key : by) %
                                       region_mutex.size()])
                    : std::unique_lock(io_mutex);
@@ -477,9 +529,13 @@ std::shared_ptr<const RasterBlock> RasterSource::Impl::ReadBlocks(const RasterSp
   if (!direct && scratch.size() < read_bytes) scratch.resize(read_bytes);
   unsigned char* target = direct ? slot.get() : scratch.data();
   std::string why;
-  const bool read_ok =
-      decoded ? decoded->Read(x0, x1, y0, y1, target, &why)
-                   : detail::Oiio().read(input.get(), by_tiles, x0, x1, y0, y1, nc, target, &why);
+  bool read_ok = true;
+  if (reader) {
+    reader(x0, y0, w, h, target, static_cast<std::size_t>(w) * nc * file_sample_bytes);
+  } else {
+    read_ok = decoded ? decoded->Read(x0, x1, y0, y1, target, &why)
+                      : detail::Oiio().read(input.get(), by_tiles, x0, x1, y0, y1, nc, target, &why);
+  }
   if (!read_ok) {
     if (why.empty()) why = "read failed";
     throw InputError(Quote(spec.path) + ": cannot read pixels of rows " + std::to_string(y0) +

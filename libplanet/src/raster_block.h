@@ -74,8 +74,20 @@ struct PixelDecoder {
     }
   }
 
-  /// Decode for a raster of NC channels (NC == channels).
-  template <int NC>
+  /// The values of pixel (x, y) as Decode gives them but with colour not
+  /// premultiplied by alpha (what a float32 copy of the pixel holds).
+  bool Values(const RasterBlock& block, int x, int y, float* out) const {
+    switch (channels) {
+      case 1: return DecodeN<1, false>(block, x, y, out);
+      case 2: return DecodeN<2, false>(block, x, y, out);
+      case 3: return DecodeN<3, false>(block, x, y, out);
+      default: return DecodeN<4, false>(block, x, y, out);
+    }
+  }
+
+  /// Decode for a raster of NC channels (NC == channels); kPremultiply:
+  /// colour times alpha (Decode), else as stored (Values).
+  template <int NC, bool kPremultiply = true>
   PLANET_ALWAYS_INLINE bool DecodeN(const RasterBlock& block, int x, int y,
                                              float* out) const {
     const unsigned char* p = block.PixelBytes(x, y);
@@ -121,7 +133,7 @@ struct PixelDecoder {
     }
     for (int c = 0; c < nc; ++c) valid = valid && out[c] - out[c] == 0;  // finite
     if (!valid) return false;
-    if (alpha) {
+    if (kPremultiply && alpha) {
       for (int c = 0; c < nc - 1; ++c) out[c] *= out[nc - 1];
     }
     return true;

@@ -12,17 +12,33 @@
 // order and the first whose resampled value is valid (not no data) gives the
 // value: no data in one input lets the one beneath show through.
 //
-// Seams. Every input is resampled over its own pixels (resample.h): an
-// output pixel is valid in an input when the input pixel under it is, so
-// two inputs that abut leave no gap, and near the seam each side's filter
-// renormalises over its own pixels (values within one input pixel of a seam
-// come from one side only, as at any raster edge).
+// Pieces on one grid (VRT semantics). Inputs consecutive in priority whose
+// pixels lie on one lattice (equal steps, origins a whole number of pixels
+// apart, longitudes modulo 360 degrees: SRTM tiles, map sheets, a file cut
+// into pieces) are read as one raster, a run: per input pixel, the
+// highest-priority piece with a valid pixel there gives it, and every
+// filter tap and footprint sample reads the piece under it, across cuts as
+// within one file. A file cut into pieces on its grid builds exactly what
+// the file builds. A run's blocks hold the pieces' own samples where they
+// decode alike (type, nodata, scale and offset) and a pixel none covers can
+// be told (a nodata value, or NaN), else float32 values.
+//
+// Seams between sources. Every source (an input on its own, or a run) is
+// resampled over its own pixels (resample.h): an output pixel is valid in
+// a source when the source pixel under it is, so two that abut leave no
+// gap. Where their resolutions or origins differ, each side's filter
+// renormalises over its own pixels near the cut, and an output pixel that
+// both partly cover takes each in proportion to its coverage (the first
+// takes what it covers, the next the rest): its value lies between the two
+// sides' values there, with no step.
 //
 // Opening. Each input is opened once when the mosaic is made, to read and
 // check its spec (and closed again past the open-file bound); its pixels are
 // read on demand through a bounded set of open inputs (least recently used
 // closed first), every open input having an equal share of one block-cache
-// byte budget, so memory stays bounded however many inputs there are.
+// byte budget, so memory stays bounded however many inputs there are. When
+// there are runs, half the budget goes to their rasters' blocks (shared
+// equally) and half to the open inputs.
 //
 // Where inputs lie. MosaicTileIndex lists, per tile of one level, the
 // inputs whose footprints meet it (TilesCoveringRect of each input's
@@ -143,6 +159,22 @@ class RasterMosaic {
   /// max_open). Throws InputError when it cannot be opened any more.
   std::shared_ptr<const RasterSource> Acquire(std::size_t i) const;
 
+  /// The sources the mosaic resamples (see "Pieces on one grid"), from the
+  /// highest priority down: each an input on its own or a run of inputs
+  /// read as one raster.
+  std::size_t source_count() const;
+  /// The source that reads input i.
+  std::size_t source_of(std::size_t i) const;
+  /// The inputs source s reads, highest priority first.
+  const std::vector<std::size_t>& source_inputs(std::size_t s) const;
+  /// Source s as one raster: info(i) of an input on its own; for a run, its
+  /// raster's spec (path: its first input's) and the box around its inputs.
+  const MosaicInputInfo& source_info(std::size_t s) const;
+  /// The raster of source s: Acquire of an input on its own, or the run's
+  /// raster, whose blocks read its inputs through Acquire. Valid while the
+  /// mosaic lives.
+  std::shared_ptr<const RasterSource> AcquireSource(std::size_t s) const;
+
   /// Block cache statistics of input i, over all the times it was open.
   RasterCacheStats cache_stats(std::size_t i) const;
   /// How many times inputs were opened for their pixels (not counting
@@ -164,6 +196,10 @@ class RasterMosaic {
   // of those closed; shared with the sources' deleters.
   struct OpenInputs;
   std::shared_ptr<OpenInputs> open_;
+  // The sources: runs of inputs on one grid and their rasters.
+  struct Sources;
+  std::unique_ptr<Sources> sources_;
+  std::size_t input_cache_bytes_ = 0;  // the block cache of each open input
 };
 
 /// The inputs that meet each tile of one level, and the tiles each input
@@ -193,12 +229,14 @@ class MosaicTileIndex {
   std::unordered_map<std::uint64_t, std::vector<std::size_t>> regional_;  // by priority
 };
 
-/// Fills `out` (as Resample's) with the mosaic resampled onto `grid`: per
-/// pixel the value of the first of `inputs` (highest priority first; e.g.
-/// MosaicTileIndex::InputsOf) whose resampled value is valid, converted to
-/// the output vertical datum; NaN where none is. Inputs after the pixels
-/// are all valid are not read. With one input and no conversion the values
-/// are exactly Resample's. With `rects`, only the pixels inside them are
+/// Fills `out` (as Resample's) with the mosaic resampled onto `grid` from
+/// the sources of `inputs` (highest priority first; e.g.
+/// MosaicTileIndex::InputsOf; a run is read whole where any of its inputs
+/// is listed): per pixel the first source's value, where it covers it,
+/// then the next's for the rest (see "Seams between sources"), converted to
+/// the output vertical datum; NaN where none is valid. Sources after the
+/// pixels are all covered are not read. With one source and no conversion
+/// the values are exactly Resample's of its raster. With `rects`, only the pixels inside them are
 /// written (the others are left alone), each with the value the whole grid
 /// gives it (as ResamplePixels). Throws InputError if an input cannot be
 /// read.

@@ -128,6 +128,15 @@ struct RasterCacheStats {
   std::size_t peak_bytes = 0;    ///< largest cache size reached
 };
 
+/// Reads the samples of pixels [x0, x0 + width) x [y0, y0 + height) of a
+/// raster (see RasterSource::FromReader) into `out`: channel-interleaved
+/// samples of the raster's type, row r of the region starting at
+/// out + r * row_bytes. Called from many threads at once, for different
+/// regions; throws InputError (naming the input) when the pixels cannot
+/// be read.
+using RegionReader = std::function<void(int x0, int y0, int width, int height,
+                                        unsigned char* out, std::size_t row_bytes)>;
+
 /// One input raster. Thread-safe: many threads may call Block() at once.
 class RasterSource {
  public:
@@ -137,6 +146,17 @@ class RasterSource {
   /// sheared transform, no georeferencing without options.extent).
   static std::unique_ptr<RasterSource> Open(const std::string& path,
                                             const RasterOpenOptions& options = {});
+  /// A raster whose pixels a function gives (a mosaic's pieces on one
+  /// grid read as one raster, pixels in memory, a reader of another
+  /// format): `spec` says what it is (size 1..2^30 a side, 1..4 channels,
+  /// type uint8, uint16, int16 or float32, positive finite steps; nodata,
+  /// scale/offset, imagery and sRGB as for a file: imagery is uint8, or
+  /// float32 holding values in [0, 1], colour already in linear light
+  /// when `srgb`, alpha not premultiplied), `read` gives its samples block
+  /// by block (256 pixels a side) into the block cache of `cache_bytes`.
+  /// Throws std::invalid_argument for a spec that breaks those rules.
+  static std::unique_ptr<RasterSource> FromReader(RasterSpec spec, RegionReader read,
+                                                  std::size_t cache_bytes);
   ~RasterSource();
 
   const RasterSpec& spec() const { return spec_; }
@@ -166,6 +186,8 @@ class RasterSource {
 
  private:
   RasterSource();
+  // The decoding tables and decoder of spec_ (Open and FromReader).
+  void InitDecoding();
   struct Impl;
   std::unique_ptr<Impl> impl_;
   RasterSpec spec_;
