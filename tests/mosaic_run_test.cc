@@ -10,6 +10,7 @@
 #include <cstring>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -248,6 +249,59 @@ TEST_F(MosaicRunTest, PiecesOnOneGridAreOneSource) {
   std::vector<MosaicInput> with_off = inputs;
   with_off.push_back({Path("off.tif")});
   EXPECT_EQ(RasterMosaic::Open(with_off)->source_count(), 2u);
+}
+
+// Pixels no piece covers are no data, however the run holds its pixels:
+// the pieces' int16 samples with their nodata code; float32 values (NaN)
+// when the pieces have no nodata value or decode differently; NaN in
+// float32 samples. Where pieces overlap, the higher-ranked one's valid
+// pixels win and its nodata pixels show the one beneath.
+TEST_F(MosaicRunTest, PixelsNoPieceCoversAreNoData) {
+  auto write = [&](const std::string& name, int x0, int w, double value, Kind kind,
+                   std::optional<std::string> nodata) {
+    testing::TestTiff t;
+    t.width = w;
+    t.height = 4;
+    t.west = x0 * 0.5;
+    t.north = 10;
+    t.lon_step = t.lat_step = 0.5;
+    if (kind == Kind::kInt16) {
+      t.bits = 16;
+      t.sample_format = SAMPLEFORMAT_INT;
+    }
+    t.nodata = nodata;
+    t.values.assign(static_cast<std::size_t>(w) * 4, value);
+    if (nodata) t.values[0] = std::stod(*nodata);  // its first pixel is no data
+    testing::WriteTestTiff(Path(name), t);
+    return MosaicInput{Path(name)};
+  };
+  struct Case {
+    Kind kind;
+    std::optional<std::string> nodata_a, nodata_b;
+    SampleType held;
+  };
+  for (const Case& c : {Case{Kind::kInt16, "-32768", "-32768", SampleType::kInt16},
+                        Case{Kind::kInt16, std::nullopt, std::nullopt, SampleType::kFloat32},
+                        Case{Kind::kInt16, "-32768", "-1", SampleType::kFloat32},
+                        Case{Kind::kFloat32, "-9999", "-9999", SampleType::kFloat32}}) {
+    // a: columns 0..9, b: columns 6..13 (overlapping a's 6..9), c: 20..23.
+    const MosaicInput a = write("a.tif", 0, 10, 1, c.kind, c.nodata_a);
+    const MosaicInput b = write("b.tif", 6, 8, 2, c.kind, c.nodata_b);
+    const MosaicInput d = write("c.tif", 20, 4, 3, c.kind, c.nodata_a);
+    const auto m = RasterMosaic::Open({a, b, d});  // later first: c, b, a
+    ASSERT_EQ(m->source_count(), 1u);
+    const auto r = m->AcquireSource(0);
+    EXPECT_EQ(r->spec().type, c.held);
+    EXPECT_EQ(r->spec().width, 24);
+    const auto v = [&](int x) { return r->PixelValues(x, 1)[0]; };
+    EXPECT_EQ(v(1), 1.0f);
+    EXPECT_EQ(v(7), 2.0f);   // b wins over a
+    EXPECT_EQ(v(13), 2.0f);
+    EXPECT_TRUE(std::isnan(v(15)));  // between b and c
+    EXPECT_EQ(v(21), 3.0f);
+    if (c.nodata_a) EXPECT_TRUE(std::isnan(r->PixelValues(0, 0)[0]));  // a's own nodata
+    if (c.nodata_b) EXPECT_EQ(r->PixelValues(6, 0)[0], 1.0f);  // b's nodata shows a
+  }
 }
 
 struct CutCase {

@@ -408,6 +408,73 @@ TEST_F(RasterTest, ReadsBigEndianAndBigTiffFilesAlike) {
   }
 }
 
+// A raster whose pixels a function gives: read block by block (256 pixels
+// a side, each once while cached), decoded as a file of its spec would be;
+// a spec it cannot hold is refused with the reason; a reader's error
+// reaches the caller and leaves nothing cached.
+TEST(RasterFromReader, ReadsBlocksThroughTheFunction) {
+  RasterSpec spec;
+  spec.path = "pattern";
+  spec.width = 600;
+  spec.height = 300;
+  spec.channels = 1;
+  spec.type = SampleType::kInt16;
+  spec.nodata = -1;
+  spec.scale = 0.5;
+  spec.geo.west = -180;
+  spec.geo.north = 90;
+  spec.geo.lon_step = spec.geo.lat_step = 0.6;
+  std::atomic<int> calls{0};
+  std::atomic<bool> fail{false};
+  auto read = [&](int x0, int y0, int w, int h, unsigned char* out, std::size_t row_bytes) {
+    ++calls;
+    if (fail) throw InputError("'pattern': the reader failed");
+    for (int j = 0; j < h; ++j) {
+      for (int i = 0; i < w; ++i) {
+        const int x = x0 + i, y = y0 + j;
+        const std::int16_t v = static_cast<std::int16_t>(x == y ? -1 : x + 2 * y);
+        std::memcpy(out + j * row_bytes + 2 * i, &v, 2);
+      }
+    }
+  };
+  const auto r = RasterSource::FromReader(spec, read, std::size_t(64) << 20);
+  EXPECT_EQ(r->block_size(), 256);
+  EXPECT_EQ(r->PixelValues(10, 20)[0], 0.5f * 50);
+  EXPECT_EQ(r->PixelValues(599, 299)[0], 0.5f * (599 + 598));
+  EXPECT_TRUE(std::isnan(r->PixelValues(7, 7)[0]));  // nodata
+  EXPECT_EQ(calls.load(), 2);                        // blocks (0, 0) and (2, 1)
+  r->PixelValues(11, 21);
+  EXPECT_EQ(calls.load(), 2);
+  fail = true;
+  EXPECT_THROW(r->PixelValues(300, 0), InputError);
+  EXPECT_THROW(r->PixelValues(300, 0), InputError);  // not cached: read again
+  EXPECT_EQ(calls.load(), 4);
+  auto refused = [&](RasterSpec s) {
+    try {
+      RasterSource::FromReader(s, read, 1 << 20);
+      return std::string("accepted");
+    } catch (const std::invalid_argument& e) {
+      return std::string(e.what());
+    }
+  };
+  RasterSpec bad = spec;
+  bad.width = 0;
+  EXPECT_EQ(refused(bad), "RasterSource::FromReader ('pattern'): size 0 x 300 (each side must be 1..2^30)");
+  bad = spec;
+  bad.channels = 5;
+  EXPECT_EQ(refused(bad), "RasterSource::FromReader ('pattern'): 5 channels (1..4)");
+  bad = spec;
+  bad.type = SampleType::kFloat64;
+  EXPECT_EQ(refused(bad), "RasterSource::FromReader ('pattern'): float64 samples (give float32)");
+  bad = spec;
+  bad.imagery = true;
+  EXPECT_EQ(refused(bad), "RasterSource::FromReader ('pattern'): imagery must be uint8 or float32");
+  bad = spec;
+  bad.geo.lat_step = 0;
+  EXPECT_EQ(refused(bad),
+            "RasterSource::FromReader ('pattern'): steps must be positive and finite, the origin finite");
+}
+
 TEST(Extent, ParsesAndValidates) {
   const Extent e = Extent::Parse("-10,20.5,30,40");
   EXPECT_EQ(e.west, -10);
