@@ -19,7 +19,7 @@ option(PLANET_BUILD_TOOLS "Build the planet-tile command line tool" ON)
 # through OpenImageIO in a module the library loads on first use. A
 # library-only build may leave it out: then such files are refused with a
 # message saying so, and GeoTIFF inputs and every read of pyramids work.
-option(PLANET_WITH_OPENIMAGEIO "Read and write JPEG, PNG and other image files (OpenImageIO)" ON)
+option(PLANET_WITH_OPENIMAGEIO "Read image formats other than TIFF, JPEG and PNG, write PNG images (OpenImageIO)" ON)
 if(NOT PLANET_WITH_OPENIMAGEIO AND (PLANET_BUILD_TESTS OR PLANET_BUILD_BENCH OR PLANET_BUILD_VIEWER))
   message(FATAL_ERROR "PLANET_WITH_OPENIMAGEIO=OFF is for builds of the library and planet-tile "
           "only: the tests, benchmarks and planet-view need OpenImageIO (add "

@@ -20,7 +20,9 @@ elseif(NOT TARGET planet_geotiff)
     INTERFACE_INCLUDE_DIRECTORIES "${GEOTIFF_INCLUDE_DIR}/.."
     INTERFACE_LINK_LIBRARIES "${GEOTIFF_LIBRARY};TIFF::TIFF")
 endif()
-# Tile stores: PNG (libpng reads, libdeflate writes), zlib, Zstandard, SQLite.
+# JPEG and PNG inputs decoded row by row (libjpeg-turbo, libpng); tile
+# stores: PNG (libpng reads, libdeflate writes), zlib, Zstandard, SQLite.
+planet_find_package(JPEG libjpeg-dev)
 planet_find_package(PNG libpng-dev)
 planet_find_package(ZLIB zlib1g-dev)
 planet_find_package(zstd libzstd-dev CONFIG)

@@ -3,6 +3,7 @@ add_library(planet
   src/mapping.cc
   src/distortion.cc
   src/raster.cc
+  src/raster_stream.cc
   src/geotiff.cc
   src/body.cc
   src/tile.cc
@@ -69,7 +70,7 @@ target_include_directories(planet PUBLIC
 target_compile_features(planet PUBLIC cxx_std_20)
 target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>
   PkgConfig::GeographicLib planet_geotiff Threads::Threads ${CMAKE_DL_LIBS}
-  PNG::PNG ZLIB::ZLIB PkgConfig::libdeflate zstd::libzstd_shared SQLite::SQLite3 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
+  PNG::PNG JPEG::JPEG ZLIB::ZLIB PkgConfig::libdeflate zstd::libzstd_shared SQLite::SQLite3 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
   $<BUILD_INTERFACE:Boost::headers>)
 
 if(PLANET_WITH_OPENIMAGEIO)
@@ -93,6 +94,8 @@ if(PLANET_WITH_OPENIMAGEIO)
   foreach(target planet planet_oiio)
     target_compile_definitions(${target} PRIVATE PLANET_OIIO_ABI=0x${planet_oiio_abi}ULL)
   endforeach()
+  # For tests that call the module's table to compare with it.
+  set_property(GLOBAL PROPERTY PLANET_OIIO_ABI 0x${planet_oiio_abi}ULL)
   target_compile_definitions(planet PRIVATE
     "PLANET_OIIO_BUILD_PATH=\"$<TARGET_FILE:planet_oiio>\""
     "PLANET_OIIO_INSTALL_PATH=\"${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_oiio.so\""
@@ -139,7 +142,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/libplanetConfig.cmake
 # its private libraries (Requires.private, Libs.private: what a link needs);
 # a shared one names none, so its consumers need none of their -dev packages.
 if(PLANET_STATIC_LIBRARY)
-  set(PLANET_PC_PRIVATE "Requires.private: geographiclib libtiff-4 libpng zlib libzstd libdeflate sqlite3\nLibs.private: -lgeotiff -ldl -lpthread")
+  set(PLANET_PC_PRIVATE "Requires.private: geographiclib libtiff-4 libpng libjpeg zlib libzstd libdeflate sqlite3\nLibs.private: -lgeotiff -ldl -lpthread")
 else()
   set(PLANET_PC_PRIVATE "")
 endif()

@@ -23,6 +23,11 @@ planet_test(mapping_test mapping_test.cc)
 planet_test(distortion_test distortion_test.cc)
 planet_test(raster_test raster_test.cc)
 target_link_libraries(raster_test PRIVATE planet_geotiff)
+planet_test(raster_stream_test raster_stream_test.cc)
+target_link_libraries(raster_stream_test PRIVATE PNG::PNG)
+# It compares with OpenImageIO's decoding through the module's table.
+get_property(planet_oiio_abi GLOBAL PROPERTY PLANET_OIIO_ABI)
+target_compile_definitions(raster_stream_test PRIVATE PLANET_OIIO_ABI=${planet_oiio_abi})
 planet_test(resample_test resample_test.cc)
 target_link_libraries(resample_test PRIVATE planet_geotiff)
 

@@ -187,8 +187,12 @@ TEST_F(CliBadInput, OnePixelRaster) {
 TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
   const std::string text = Path("not_a_module.so");
   std::ofstream(text) << std::string(256, '#') << "\nnot a shared library\n";
-  // A JPEG: only OpenImageIO reads it.
-  const std::string input = std::string(PLANET_DATA_DIR) + "/marble_bluemarble.jpg";
+  // A binary PGM (PNM): only OpenImageIO reads it.
+  const std::string input = Path("image.pgm");
+  {
+    std::ofstream pgm(input, std::ios::binary);
+    pgm << "P5\n4 4\n255\n" << std::string(16, '\x40');
+  }
   const std::string intro =
       "planet-tile: error: '" + input + "': cannot read or write images: libplanet's "
       "OpenImageIO module "
@@ -205,13 +209,17 @@ TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
     EXPECT_EQ(r.err, intro + module + ": " + why + "\n");
     EXPECT_FALSE(fs::exists(Path("p")));
   }
-  // TIFFs are read through libtiff alone: no module needed, uncompressed
-  // (read in place) or compressed (etopo5.tif: deflate, decoded by libtiff).
-  for (const std::string& tiff : {kBad + "/good.tif", std::string(PLANET_DATA_DIR) + "/etopo5.tif"}) {
+  // TIFFs are read through libtiff alone, JPEGs through libjpeg: no module
+  // needed, uncompressed (read in place) or compressed (etopo5.tif:
+  // deflate, decoded by libtiff).
+  const std::string jpg = std::string(PLANET_DATA_DIR) + "/marble_bluemarble.jpg";
+  for (const std::string& file : {kBad + "/good.tif", std::string(PLANET_DATA_DIR) + "/etopo5.tif", jpg}) {
+    std::vector<std::string> args = {"build", file, "-o", Path("g"), "--tile-size", "64", "--max-level", "1", "--force"};
+    if (file == jpg) args.push_back("--global");
     const CommandResult g = testing::RunProgram(
-        PLANET_TILE_PATH, {"build", tiff, "-o", Path("g"), "--tile-size", "64", "--max-level", "1", "--force"},
+        PLANET_TILE_PATH, args,
         "", [&] { setenv("PLANET_OIIO_MODULE", Path("missing.so").c_str(), 1); });
-    EXPECT_EQ(g.status, 0) << tiff << ": " << g.err;
+    EXPECT_EQ(g.status, 0) << file << ": " << g.err;
     EXPECT_TRUE(fs::exists(Path("g") + "/manifest.json"));
   }
   // Commands that read no image do not need the module.

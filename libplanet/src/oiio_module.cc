@@ -37,15 +37,20 @@ std::string GlobalError() { return OIIO::geterror(); }
 
 OiioReader* Open(const char* path, const char* format, OiioImageInfo* info, std::string* why) try {
   auto r = std::make_unique<OiioReader>();
+  // Colour as the file has it: OpenImageIO would otherwise premultiply the
+  // colour of PNGs (and other files with unassociated alpha) by alpha, and
+  // libplanet premultiplies once more when it decodes (raster.h).
+  OIIO::ImageSpec config;
+  config.attribute("oiio:UnassociatedAlpha", 1);
   if (format) {
     r->input = OIIO::ImageInput::create(format);
     OIIO::ImageSpec opened;
-    if (r->input && !r->input->open(path, opened)) {
+    if (r->input && !r->input->open(path, opened, config)) {
       *why = r->input->geterror();
       return nullptr;
     }
   } else {
-    r->input = OIIO::ImageInput::open(path);
+    r->input = OIIO::ImageInput::open(path, &config);
   }
   if (!r->input) {
     *why = GlobalError();

@@ -1,8 +1,9 @@
 // RasterSource: opening a raster (its spec, georeferencing and decoding
-// tables) and its block cache. The pixels come from one of four back ends:
-// a TIFF mapped in place or decoded by libtiff (raster_tiff.h), any image
-// OpenImageIO reads (the module, oiio_module.h), or a function that gives
-// them (FromReader: e.g. a mosaic's pieces as one raster); decoded blocks live
+// tables) and its block cache. The pixels come from one of five back ends:
+// a TIFF mapped in place or decoded by libtiff (raster_tiff.h), a JPEG or
+// PNG decoded row by row (raster_stream.h), any other image OpenImageIO
+// reads (the module, oiio_module.h), or a function that gives them
+// (FromReader: e.g. a mosaic's pieces as one raster); decoded blocks live
 // in a BlockPool (block_pool.h) and the cache is the library's ByteLru.
 #include "planet/raster.h"
 
@@ -17,6 +18,7 @@
 #include <cstring>
 #include <limits>
 #include <mutex>
+#include <thread>
 #include <unordered_map>
 
 #include "block_pool.h"
@@ -24,6 +26,7 @@
 #include "geotiff.h"
 #include "oiio_module.h"
 #include "raster_block.h"
+#include "raster_stream.h"
 #include "raster_tiff.h"
 #include "srgb.h"
 
@@ -156,6 +159,19 @@ struct RasterSource::Impl {
   // key's, or its band's for a whole band, modulo their number).
   std::unique_ptr<TiffPixels> decoded;
   std::array<std::mutex, 16> region_mutex;
+  // A JPEG or PNG decoded row by row (raster_stream.h; guarded by io_mutex),
+  // and a thread that decodes it ahead into the cache from the first read
+  // on (DecodeAhead), so that decoding overlaps the resampling of the rows
+  // already decoded; stopped and joined when the source goes.
+  std::unique_ptr<internal::StreamPixels> stream;
+  std::once_flag ahead_once;
+  std::thread ahead;
+  std::atomic<bool> stop_ahead{false};
+  void DecodeAhead(const RasterSpec& spec, int b);
+  void StopAhead() {
+    stop_ahead = true;
+    if (ahead.joinable()) ahead.join();
+  }
   // A raster whose pixels a function gives (FromReader): each block is one
   // call, into its slot (a region's lock is its key's).
   RegionReader reader;
@@ -179,6 +195,10 @@ struct RasterSource::Impl {
                                                  long long key);
   std::shared_ptr<const RasterBlock> ReadBlocks(const RasterSpec& spec, int b, int bx, int by,
                                                 long long key);
+  std::shared_ptr<const RasterBlock> ReadRegion(const RasterSpec& spec, int b, int bx, int by,
+                                                long long key, bool by_tiles);
+  std::shared_ptr<const RasterBlock> StreamBand(const RasterSpec& spec, int b, int by,
+                                                long long key);
 
   std::shared_ptr<const RasterBlock> Find(long long key) {
     const auto hit = cache->Find(key);
@@ -188,7 +208,7 @@ struct RasterSource::Impl {
 
 RasterSource::RasterSource()
     : impl_(std::make_unique<Impl>()), decoder_(std::make_unique<PixelDecoder>()) {}
-RasterSource::~RasterSource() = default;
+RasterSource::~RasterSource() { impl_->StopAhead(); }
 
 std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
                                                  const RasterOpenOptions& options) {
@@ -236,7 +256,10 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   if (tiff_magic) probe = ProbeTiff(path, &s);
   const std::shared_ptr<const MappedPixels> premapped = probe.mapped;
   impl.decoded = std::move(probe.decoded);
-  if (!premapped && !impl.decoded) {
+  // JPEGs and PNGs: decoded row by row here (raster_stream.h), unless of a
+  // kind only OpenImageIO reads (CMYK, interlaced).
+  if (!tiff_magic) impl.stream = internal::StreamPixels::Open(path, &s);
+  if (!premapped && !impl.decoded && !impl.stream) {
     // The module missing (or left out of this build) is this file's problem.
     const detail::OiioApi& oiio = [&]() -> const detail::OiioApi& {
       try {
@@ -451,7 +474,33 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
   const int bx = x / b, by = y / b;
   const long long key = static_cast<long long>(by) * columns + bx;
   if (auto hit = impl.Find(key)) return hit;
+  if (impl.stream) {
+    std::call_once(impl.ahead_once, [&] {
+      impl.ahead = std::thread([&impl, spec = &spec_, b] { impl.DecodeAhead(*spec, b); });
+    });
+  }
   return impl.mapped ? impl.MappedBlock(spec_, b, bx, by, key) : impl.ReadBlocks(spec_, b, bx, by, key);
+}
+
+// The bands of a row-by-row file from the top, each decoded once into the
+// cache unless a reader has it already, while the cache has room for one
+// more (it never evicts what it decoded); a failure ends it (the reader
+// that needs that band meets it again and reports it).
+void RasterSource::Impl::DecodeAhead(const RasterSpec& spec, int b) {
+  const int columns = (spec.width + b - 1) / b;
+  const int bands = (spec.height + b - 1) / b;
+  const std::size_t band_bytes = static_cast<std::size_t>(spec.width) * std::min(b, spec.height) *
+                                 spec.channels * StoredSampleBytes(spec.type);
+  for (int band = 0; band < bands && !stop_ahead; ++band) {
+    std::lock_guard lock(io_mutex);
+    if (cache->Find(static_cast<long long>(band) * columns, false)) continue;
+    if (cache->stats().bytes + band_bytes > budget) return;
+    try {
+      StreamBand(spec, b, band, -1);
+    } catch (...) {
+      return;
+    }
+  }
 }
 
 // The file's bytes in place: no read, no copy.
@@ -509,7 +558,70 @@ std::shared_ptr<const RasterBlock> RasterSource::Impl::ReadBlocks(const RasterSp
                                       region_mutex.size()])
                    : std::unique_lock(io_mutex);
   if (auto hit = Find(key)) return hit;  // another thread loaded it
+  // A row-by-row decoder passes the bands between its row and this one's:
+  // they are kept (cached ones skipped), so that each is decoded once while
+  // the cache holds them.
+  if (stream) {
+    for (int band = stream->next_row() % b == 0 ? stream->next_row() / b : by; band < by; ++band) {
+      if (!cache->Find(static_cast<long long>(band) * columns, false)) {
+        StreamBand(spec, b, band, -1);
+      }
+    }
+    return StreamBand(spec, b, by, key);
+  }
+  return ReadRegion(spec, b, bx, by, key, by_tiles);
+}
 
+// A band of a row-by-row file: each row decoded into one small buffer and
+// copied into its blocks' slots (no band-sized scratch to fault in).
+std::shared_ptr<const RasterBlock> RasterSource::Impl::StreamBand(const RasterSpec& spec, int b,
+                                                                  int by, long long key) {
+  const int columns = (spec.width + b - 1) / b;
+  const int y0 = by * b, h = std::min(b, spec.height - y0), nc = spec.channels;
+  const std::size_t sample = StoredSampleBytes(spec.type);
+  thread_local std::vector<unsigned char> row;
+  row.resize(static_cast<std::size_t>(spec.width) * nc * sample);
+  std::vector<std::shared_ptr<unsigned char>> slots(static_cast<std::size_t>(columns));
+  for (auto& slot : slots) slot = pool->Take();
+  for (int y = y0; y < y0 + h; ++y) {
+    std::string why;
+    if (!stream->ReadRows(y, y + 1, row.data(), &why)) {
+      throw InputError(Quote(spec.path) + ": cannot read pixels of row " + std::to_string(y) + " (" +
+                       why + "): the file is corrupt or truncated");
+    }
+    for (int c = 0; c < columns; ++c) {
+      const int w = std::min(b, spec.width - c * b);
+      const std::size_t row_bytes = static_cast<std::size_t>(w) * nc * sample;
+      std::memcpy(slots[c].get() + static_cast<std::size_t>(y - y0) * row_bytes,
+                  row.data() + static_cast<std::size_t>(c) * b * nc * sample, row_bytes);
+    }
+  }
+  std::shared_ptr<const RasterBlock> wanted;
+  for (int c = 0; c < columns; ++c) {
+    auto piece = std::make_shared<RasterBlock>();
+    piece->x0 = c * b;
+    piece->y0 = y0;
+    piece->width = std::min(b, spec.width - c * b);
+    piece->height = h;
+    piece->channels = nc;
+    piece->type = spec.type;
+    piece->pixels = slots[c].get();
+    piece->stride = static_cast<std::size_t>(piece->width) * nc * sample;
+    piece->owner = std::move(slots[c]);
+    const long long k = static_cast<long long>(by) * columns + c;
+    if (k == key) wanted = piece;
+    Insert(k, std::move(piece));
+  }
+  return wanted;
+}
+
+// Reads the region that holds block (bx, by) (its tiles, or the band of its
+// rows) and caches its blocks; the one of `key` is returned (null if none
+// is). Called with the region's lock held.
+std::shared_ptr<const RasterBlock> RasterSource::Impl::ReadRegion(const RasterSpec& spec, int b,
+                                                                  int bx, int by, long long key,
+                                                                  bool by_tiles) {
+  const int columns = (spec.width + b - 1) / b;
   const int y0 = by * b, y1 = std::min(spec.height, y0 + b);
   const int x0 = by_tiles ? bx * b : 0;
   const int x1 = by_tiles ? std::min(spec.width, x0 + b) : spec.width;

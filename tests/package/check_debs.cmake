@@ -41,7 +41,7 @@ string(REPLACE "." "\\." v "${VERSION}")
 set(lib usr/${LIBDIR})
 check_deb(libplanet
   DEPENDS "libc6" "libstdc\\+\\+6" "libgeographiclib" "libtiff6" "libgeotiff5" "libzstd1"
-          "libsqlite3-0" "libdeflate0" "libpng16-16" "libopenimageio2\\.4"
+          "libsqlite3-0" "libdeflate0" "libpng16-16" "libjpeg62-turbo" "libopenimageio2\\.4"
   FILES "${lib}/libplanet\\.so\\.${v}" "${lib}/libplanet\\.so\\.${so} -> libplanet\\.so\\.${v}"
         "${lib}/libplanet/planet_oiio\\.so"
   NOT_FILES "usr/include" "${lib}/libplanet\\.so " "usr/bin")
