@@ -31,7 +31,8 @@ if [ ! -f image.tif ]; then
     "$here/data/marble_bluemarble.jpg" image.tif
   gdal_translate -q -of JPEG -co QUALITY=90 image.tif image.jpg
   gdal_translate -q -of PNG image.tif image.png
-  rm -f image.jpg.aux.xml image.png.aux.xml  # planet-tile is told --global
+  # GDAL keeps the georeferencing of the JPEG and PNG in .aux.xml files,
+  # which gdalwarp reads; planet-tile is told --global.
 fi
 ls -l image.tif image.jpg image.png | awk '{ printf "%s %d bytes\n", $9, $5 }'
 

@@ -139,8 +139,13 @@ int RunFaces(const FacesOptions& o) {
     const int out_channels = raster.imagery ? (opaque ? 3 : 4) : spec.channels;
     const std::size_t pixel_bytes = raster.imagery ? out_channels : sizeof(float) * spec.channels;
     OrderedRows ordered;
-    for (Face face = 0; face < kFaceCount; ++face) {
-      if (terminal) std::fprintf(stderr, "\rresampling face %d/6", face + 1);
+    // North to south (the north face, the four around the equator, the
+    // south face): JPEG and PNG inputs decode from the top down
+    // (raster_stream.h), so each face finds most of its rows decoded.
+    constexpr Face kNorthToSouth[kFaceCount] = {4, 0, 1, 2, 3, 5};
+    for (int k = 0; k < kFaceCount; ++k) {
+      const Face face = kNorthToSouth[k];
+      if (terminal) std::fprintf(stderr, "\rresampling face %d/6", k + 1);
       const std::string path =
           (partial / ("face-" + std::to_string(face) + "." + o.format)).string();
       ImageWriter writer(path, o.size, o.size, out_channels,
