@@ -66,7 +66,10 @@ TEST_F(CliMosaic, BuildsManyInputsAndAddEqualsBuildingAll) {
   const std::string c = Tiff("c.tif", -10, 10, 20, 20, 2000);
   auto r = RunPlanetTile(Args({"build", a, b, c, "-o", Path("abc")}));
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_NE(r.out.find("3 inputs (priority: later)"), std::string::npos) << r.out;
+  // All three lie on one 1-degree grid: one raster.
+  EXPECT_NE(r.out.find("3 inputs (priority: later), read as 1 source (1 of pieces on one grid)"),
+            std::string::npos)
+      << r.out;
   r = RunPlanetTile({"verify", Path("abc")});
   EXPECT_EQ(r.status, 0) << r.out << r.err;
   // --inputs: the same list from a file (comments and blank lines skipped).

@@ -267,7 +267,13 @@ int RunBuild(const BuildOptions& o) {
   }
   const BuildTimings& t = r.timings;
   if (paths.size() > 1) {
-    std::printf("%zu inputs (priority: %s)\n", paths.size(), MosaicPriorityName(*priority));
+    // Pieces on one grid are read as one raster (mosaic.h): say how many
+    // sources the inputs make, and how many of them join several.
+    std::size_t runs = 0;
+    for (std::size_t s = 0; s < mosaic->source_count(); ++s) runs += mosaic->source_inputs(s).size() > 1;
+    std::printf("%zu inputs (priority: %s), read as %zu source%s (%zu of pieces on one grid)\n",
+                paths.size(), MosaicPriorityName(*priority), mosaic->source_count(),
+                mosaic->source_count() == 1 ? "" : "s", runs);
   }
   std::printf("wrote %s pyramid %s: levels 0..%d, %llu tiles of %d+2x%d px (%s, %s), "
               "%llu written, %llu kept from the interrupted build\n",
