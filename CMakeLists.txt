@@ -25,6 +25,11 @@ if(NOT PLANET_WITH_OPENIMAGEIO AND (PLANET_BUILD_TESTS OR PLANET_BUILD_BENCH OR 
           "only: the tests, benchmarks and planet-view need OpenImageIO (add "
           "-DPLANET_BUILD_TESTS=OFF -DPLANET_BUILD_BENCH=OFF -DPLANET_BUILD_VIEWER=OFF)")
 endif()
+# Rasters in formats other than TIFF, JPEG and PNG (VRT, HGT, NetCDF, GRD,
+# JPEG 2000, ...) go through GDAL in a module the library loads on first
+# use; left out, they go to OpenImageIO (which reads their pixels but not
+# their georeferencing) or are refused.
+option(PLANET_WITH_GDAL "Read rasters of every format GDAL reads (GDAL, in a module)" ON)
 # Reliability builds (docs/reliability.md): sanitizers for every target of
 # the project, and the libFuzzer targets of fuzz/ (clang only).
 set(PLANET_SANITIZE "" CACHE STRING

@@ -8,6 +8,10 @@ include(${CMAKE_CURRENT_LIST_DIR}/PlanetLinkDependencies.cmake)
 if(PLANET_WITH_OPENIMAGEIO)
   include(${CMAKE_CURRENT_LIST_DIR}/PlanetOpenImageIO.cmake)
 endif()
+if(PLANET_WITH_GDAL)
+  # Debian 12's libgdal-dev (3.6) ships a CMake config: GDAL::GDAL.
+  planet_find_package(GDAL libgdal-dev 3.6 CONFIG)
+endif()
 
 # nlohmann_json: header-only, used inside the library (manifests) too.
 planet_find_package(nlohmann_json nlohmann-json3-dev 3 CONFIG)

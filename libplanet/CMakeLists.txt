@@ -4,6 +4,7 @@ add_library(planet
   src/distortion.cc
   src/raster.cc
   src/raster_stream.cc
+  src/raster_gdal.cc
   src/geotiff.cc
   src/body.cc
   src/tile.cc
@@ -40,7 +41,7 @@ add_library(planet
   src/tile_source.cc
   src/tile_source_http.cc
   src/tile_stream.cc
-  src/oiio_loader.cc
+  src/module_loader.cc
   src/version.cc
 )
 add_library(planet::planet ALIAS planet)
@@ -73,38 +74,60 @@ target_link_libraries(planet PRIVATE $<BUILD_INTERFACE:planet_warnings>
   PNG::PNG JPEG::JPEG ZLIB::ZLIB PkgConfig::libdeflate zstd::libzstd_shared SQLite::SQLite3 $<BUILD_INTERFACE:nlohmann_json::nlohmann_json>
   $<BUILD_INTERFACE:Boost::headers>)
 
-if(PLANET_WITH_OPENIMAGEIO)
-  # OpenImageIO lives in a module that the library loads on first use
-  # (src/oiio_module.h: its 260 libraries cost every process 0.45 s at start).
-  # The interface version: a hash of the boundary's header and the version.
-  add_library(planet_oiio MODULE src/oiio_module.cc)
-  set_target_properties(planet_oiio PROPERTIES PREFIX "" OUTPUT_NAME planet_oiio
+# planet_module(NAME HEADER SOURCE LINK...): planet_NAME.so, a module the
+# library loads on first use (src/module_loader.cc), installed in
+# <libdir>/libplanet/. Its interface version is a hash of the boundary's
+# HEADER and the project's version; the library learns the module's build
+# and install paths and its version through PLANET_<NAME>_* definitions.
+function(planet_module name header source)
+  string(TOUPPER ${name} upper)
+  add_library(planet_${name} MODULE ${source})
+  set_target_properties(planet_${name} PROPERTIES PREFIX "" OUTPUT_NAME planet_${name}
     CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
+  target_link_libraries(planet_${name} PRIVATE $<BUILD_INTERFACE:planet_warnings> ${ARGN})
+  file(SHA256 ${CMAKE_CURRENT_SOURCE_DIR}/${header} header_hash)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${header})
+  string(SHA256 abi "${header_hash} ${PROJECT_VERSION}")
+  string(SUBSTRING "${abi}" 0 15 abi)
+  file(RELATIVE_PATH from_bindir ${CMAKE_INSTALL_FULL_BINDIR}
+       ${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_${name}.so)
+  foreach(target planet planet_${name})
+    target_compile_definitions(${target} PRIVATE PLANET_${upper}_ABI=0x${abi}ULL)
+  endforeach()
+  # For tests that call the module's table to compare with it.
+  set_property(GLOBAL PROPERTY PLANET_${upper}_ABI 0x${abi}ULL)
+  target_compile_definitions(planet PRIVATE
+    "PLANET_${upper}_BUILD_PATH=\"$<TARGET_FILE:planet_${name}>\""
+    "PLANET_${upper}_INSTALL_PATH=\"${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_${name}.so\""
+    "PLANET_${upper}_FROM_BINDIR=\"${from_bindir}\"")
+  add_dependencies(planet planet_${name})
+  install(TARGETS planet_${name} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}/libplanet
+          COMPONENT runtime)
+endfunction()
+# planet_without_module(NAME): the library built without planet_NAME.so.
+function(planet_without_module name)
+  string(TOUPPER ${name} upper)
+  target_compile_definitions(planet PRIVATE PLANET_WITHOUT_${upper}=1 PLANET_${upper}_ABI=0ULL
+    "PLANET_${upper}_BUILD_PATH=\"\"" "PLANET_${upper}_INSTALL_PATH=\"\""
+    "PLANET_${upper}_FROM_BINDIR=\"\"")
+endfunction()
+
+# OpenImageIO (src/oiio_module.h: its 260 libraries cost every process
+# 0.45 s at start): image formats other than TIFF, JPEG and PNG, PNG output.
+if(PLANET_WITH_OPENIMAGEIO)
+  planet_module(oiio src/oiio_module.h src/oiio_module.cc OpenImageIO::OpenImageIO)
   # OpenImageIO's headers switch fmt to header-only without exceptions: keep
   # them on, or a bad runtime format string aborts the process.
   target_compile_definitions(planet_oiio PRIVATE FMT_EXCEPTIONS=1)
-  target_link_libraries(planet_oiio PRIVATE $<BUILD_INTERFACE:planet_warnings> OpenImageIO::OpenImageIO)
-  file(SHA256 ${CMAKE_CURRENT_SOURCE_DIR}/src/oiio_module.h planet_oiio_header_hash)
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS src/oiio_module.h)
-  string(SHA256 planet_oiio_abi "${planet_oiio_header_hash} ${PROJECT_VERSION}")
-  string(SUBSTRING "${planet_oiio_abi}" 0 15 planet_oiio_abi)
-  set(planet_oiio_module_dir ${CMAKE_INSTALL_LIBDIR}/libplanet)
-  file(RELATIVE_PATH planet_oiio_from_bindir ${CMAKE_INSTALL_FULL_BINDIR}
-       ${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_oiio.so)
-  foreach(target planet planet_oiio)
-    target_compile_definitions(${target} PRIVATE PLANET_OIIO_ABI=0x${planet_oiio_abi}ULL)
-  endforeach()
-  # For tests that call the module's table to compare with it.
-  set_property(GLOBAL PROPERTY PLANET_OIIO_ABI 0x${planet_oiio_abi}ULL)
-  target_compile_definitions(planet PRIVATE
-    "PLANET_OIIO_BUILD_PATH=\"$<TARGET_FILE:planet_oiio>\""
-    "PLANET_OIIO_INSTALL_PATH=\"${CMAKE_INSTALL_FULL_LIBDIR}/libplanet/planet_oiio.so\""
-    "PLANET_OIIO_FROM_BINDIR=\"${planet_oiio_from_bindir}\"")
-  add_dependencies(planet planet_oiio)
-  install(TARGETS planet_oiio LIBRARY DESTINATION ${planet_oiio_module_dir} COMPONENT runtime)
 else()
-  target_compile_definitions(planet PRIVATE PLANET_WITHOUT_OIIO=1 PLANET_OIIO_ABI=0ULL
-    "PLANET_OIIO_BUILD_PATH=\"\"" "PLANET_OIIO_INSTALL_PATH=\"\"" "PLANET_OIIO_FROM_BINDIR=\"\"")
+  planet_without_module(oiio)
+endif()
+# GDAL (src/gdal_module.h): rasters of every format it reads (VRT, HGT,
+# NetCDF, GRD, JPEG 2000, HDF5, ...).
+if(PLANET_WITH_GDAL)
+  planet_module(gdal src/gdal_module.h src/gdal_module.cc GDAL::GDAL)
+else()
+  planet_without_module(gdal)
 endif()
 
 # Install components, one Debian package each (docs/packaging.md): runtime

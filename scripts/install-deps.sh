@@ -9,6 +9,7 @@ packages=(
   libopenimageio-dev          # pixels in and out (found by pkg-config: not openimageio-tools, see cmake/PlanetOpenImageIO.cmake)
   libgeotiff-dev libtiff-dev  # GeoTIFF georeferencing
   libjpeg-dev                 # JPEG inputs decoded row by row (libjpeg-turbo; PNG: libpng-dev below)
+  libgdal-dev gdal-bin        # rasters of every format GDAL reads (a module); gdal-bin: tests and benchmarks
   libpng-dev zlib1g-dev libdeflate-dev libzstd-dev libsqlite3-dev  # pyramid tiles and archives
   libcli11-dev nlohmann-json3-dev   # planet-tile CLI and JSON output
   libboost-dev                # Boost.Beast/Asio: the library's HTTP tile source, planet-tile serve

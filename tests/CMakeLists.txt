@@ -39,6 +39,8 @@ function(planet_cli_test name)
   add_dependencies(${name} planet-tile)
 endfunction()
 planet_cli_test(cli_map_test cli_map_test.cc)
+# Rasters through GDAL's module; its test files come from gdal-bin.
+planet_cli_test(raster_gdal_test raster_gdal_test.cc)
 planet_cli_test(cli_faces_test cli_faces_test.cc)
 target_link_libraries(cli_faces_test PRIVATE OpenImageIO::OpenImageIO)
 target_compile_definitions(cli_faces_test PRIVATE FMT_EXCEPTIONS=1)

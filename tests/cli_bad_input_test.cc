@@ -187,7 +187,8 @@ TEST_F(CliBadInput, OnePixelRaster) {
 TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
   const std::string text = Path("not_a_module.so");
   std::ofstream(text) << std::string(256, '#') << "\nnot a shared library\n";
-  // A binary PGM (PNM): only OpenImageIO reads it.
+  // A binary PGM (PNM): OpenImageIO reads it (and GDAL, whose module is
+  // kept away here).
   const std::string input = Path("image.pgm");
   {
     std::ofstream pgm(input, std::ios::binary);
@@ -204,7 +205,10 @@ TEST_F(CliBadInput, MissingImageModuleIsOneClearError) {
     const std::string module = place;
     const CommandResult r = testing::RunProgram(
         PLANET_TILE_PATH, {"build", input, "--global", "-o", Path("p")}, "",
-        [&] { setenv("PLANET_OIIO_MODULE", module.c_str(), 1); });
+        [&] {
+          setenv("PLANET_OIIO_MODULE", module.c_str(), 1);
+          setenv("PLANET_GDAL_MODULE", Path("missing.so").c_str(), 1);
+        });
     EXPECT_EQ(r.status, 1) << r.err;
     EXPECT_EQ(r.err, intro + module + ": " + why + "\n");
     EXPECT_FALSE(fs::exists(Path("p")));

@@ -3,7 +3,8 @@
 // a TIFF mapped in place or decoded by libtiff (raster_tiff.h), a JPEG or
 // PNG decoded row by row (raster_stream.h), any other image OpenImageIO
 // reads (the module, oiio_module.h), or a function that gives them
-// (FromReader: e.g. a mosaic's pieces as one raster); decoded blocks live
+// (FromReader: a mosaic's pieces as one raster, a raster GDAL reads:
+// raster_gdal.cc); decoded blocks live
 // in a BlockPool (block_pool.h) and the cache is the library's ByteLru.
 #include "planet/raster.h"
 
@@ -26,6 +27,7 @@
 #include "geotiff.h"
 #include "oiio_module.h"
 #include "raster_block.h"
+#include "raster_open.h"
 #include "raster_stream.h"
 #include "raster_tiff.h"
 #include "srgb.h"
@@ -79,6 +81,37 @@ bool NarrowFloat64(const RasterSpec& spec, std::size_t count, unsigned char* byt
 }
 
 }  // namespace
+
+namespace detail {
+
+void PlaceRaster(RasterSpec& spec, bool georeferenced, const RasterOpenOptions& options) {
+  const std::string& path = spec.path;
+  if (options.extent) {
+    if (georeferenced && options.warn) {
+      options.warn("RasterOpenOptions::extent overrides the georeferencing of " + Quote(path) + " (" + spec.geo.crs + ")");
+    }
+    const Extent& e = *options.extent;
+    spec.geo = GeoReference{};
+    spec.geo.west = e.west;
+    spec.geo.north = e.north;
+    spec.geo.lon_step = (e.east - e.west) / spec.width;
+    spec.geo.lat_step = (e.north - e.south) / spec.height;
+    spec.geo.crs = "RasterOpenOptions::extent";
+  } else if (!georeferenced) {
+    throw InputError(Quote(path) +
+                     " has no georeferencing: add RasterOpenOptions::extent (W, S, E, N degrees; "
+                     "-180, -90, 180, 90 if it covers the whole planet)");
+  }
+  if (options.imagery && *options.imagery && spec.type != SampleType::kUInt8) {
+    throw InputError(Quote(path) + ": only uint8 samples can be imagery, this file has " +
+                     SampleTypeName(spec.type));
+  }
+  spec.imagery = options.imagery ? *options.imagery
+                                 : spec.type == SampleType::kUInt8 && spec.channels >= 3;
+  spec.srgb = spec.imagery && options.linear_light;
+}
+
+}  // namespace detail
 
 const char* SampleTypeName(SampleType type) {
   switch (type) {
@@ -259,6 +292,12 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
   // JPEGs and PNGs: decoded row by row here (raster_stream.h), unless of a
   // kind only OpenImageIO reads (CMYK, interlaced).
   if (!tiff_magic) impl.stream = internal::StreamPixels::Open(path, &s);
+  // Any other raster: GDAL's, where its module is here and it reads the
+  // file (with its georeferencing), else OpenImageIO's. The JPEGs and PNGs
+  // the row-by-row reader leaves (CMYK, interlaced) go to OpenImageIO.
+  if (!tiff_magic && !impl.stream && !internal::StreamPixels::Claims(path)) {
+    if (std::unique_ptr<RasterSource> g = detail::OpenWithGdal(path, options)) return g;
+  }
   if (!premapped && !impl.decoded && !impl.stream) {
     // The module missing (or left out of this build) is this file's problem.
     const detail::OiioApi& oiio = [&]() -> const detail::OiioApi& {
@@ -329,29 +368,7 @@ std::unique_ptr<RasterSource> RasterSource::Open(const std::string& path,
       georeferenced = true;
     }
   }
-  if (options.extent) {
-    if (georeferenced && impl.warn) {
-      impl.warn("RasterOpenOptions::extent overrides the georeferencing of " + Quote(path) + " (" + spec.geo.crs + ")");
-    }
-    const Extent& e = *options.extent;
-    spec.geo = GeoReference{};
-    spec.geo.west = e.west;
-    spec.geo.north = e.north;
-    spec.geo.lon_step = (e.east - e.west) / spec.width;
-    spec.geo.lat_step = (e.north - e.south) / spec.height;
-    spec.geo.crs = "RasterOpenOptions::extent";
-  } else if (!georeferenced) {
-    throw InputError(Quote(path) +
-                     " has no georeferencing: add RasterOpenOptions::extent (W, S, E, N degrees; "
-                     "-180, -90, 180, 90 if it covers the whole planet)");
-  }
-  if (options.imagery && *options.imagery && spec.type != SampleType::kUInt8) {
-    throw InputError(Quote(path) + ": only uint8 samples can be imagery, this file has " +
-                     SampleTypeName(spec.type));
-  }
-  spec.imagery = options.imagery ? *options.imagery
-                                 : spec.type == SampleType::kUInt8 && spec.channels >= 3;
-  spec.srgb = spec.imagery && options.linear_light;
+  detail::PlaceRaster(spec, georeferenced, options);
 
   source->InitDecoding();
 
@@ -488,10 +505,10 @@ std::shared_ptr<const RasterBlock> RasterSource::Block(int x, int y) const {
 // that needs that band meets it again and reports it).
 void RasterSource::Impl::DecodeAhead(const RasterSpec& spec, int b) {
   const int columns = (spec.width + b - 1) / b;
-  const int bands = (spec.height + b - 1) / b;
+  const int band_count = (spec.height + b - 1) / b;
   const std::size_t band_bytes = static_cast<std::size_t>(spec.width) * std::min(b, spec.height) *
                                  spec.channels * StoredSampleBytes(spec.type);
-  for (int band = 0; band < bands && !stop_ahead; ++band) {
+  for (int band = 0; band < band_count && !stop_ahead; ++band) {
     std::lock_guard lock(io_mutex);
     if (cache->Find(static_cast<long long>(band) * columns, false)) continue;
     if (cache->stats().bytes + band_bytes > budget) return;

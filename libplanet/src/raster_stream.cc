@@ -263,12 +263,18 @@ class PngStream final : public StreamPixels {
 
 }  // namespace
 
+const unsigned char kJpeg[] = {0xFF, 0xD8, 0xFF};
+const unsigned char kPng[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+
+bool StreamPixels::Claims(const std::string& path) {
+  File file(std::fopen(path.c_str(), "rb"));
+  return file && (StartsWith(file.get(), kJpeg, sizeof kJpeg) || StartsWith(file.get(), kPng, sizeof kPng));
+}
+
 std::unique_ptr<StreamPixels> StreamPixels::Open(const std::string& path,
                                                  detail::OiioImageInfo* info) {
   File file(std::fopen(path.c_str(), "rb"));
   if (!file) return nullptr;
-  static const unsigned char kJpeg[] = {0xFF, 0xD8, 0xFF};
-  static const unsigned char kPng[] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
   std::string why;
   bool usable = true;
   if (StartsWith(file.get(), kJpeg, sizeof kJpeg)) {

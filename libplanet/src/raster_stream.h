@@ -26,6 +26,8 @@ class StreamPixels {
   /// reads it). Throws InputError naming the file when its header is
   /// corrupt or truncated.
   static std::unique_ptr<StreamPixels> Open(const std::string& path, detail::OiioImageInfo* info);
+  /// Whether `path` starts as a JPEG or a PNG (whether or not Open takes it).
+  static bool Claims(const std::string& path);
   virtual ~StreamPixels() = default;
 
   /// Decodes rows [y0, y1) (all columns, samples as the file holds them,

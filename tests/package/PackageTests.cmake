@@ -134,7 +134,7 @@ planet_consumer_tests(${other_kind} ${other_prefix} ${other_libdir}
 set(bare_build ${pkg_dir}/build-without-oiio)
 add_test(NAME package.without_oiio.configure
   COMMAND ${CMAKE_COMMAND} -S ${PROJECT_SOURCE_DIR} -B ${bare_build} -G ${CMAKE_GENERATOR}
-          -DPLANET_WITH_OPENIMAGEIO=OFF -DPLANET_BUILD_TESTS=OFF -DPLANET_BUILD_BENCH=OFF
+          -DPLANET_WITH_OPENIMAGEIO=OFF -DPLANET_WITH_GDAL=OFF -DPLANET_BUILD_TESTS=OFF -DPLANET_BUILD_BENCH=OFF
           -DPLANET_BUILD_VIEWER=OFF -DPLANET_BUILD_TOOLS=ON -DCMAKE_BUILD_TYPE=${CMAKE_BUILD_TYPE}
           -DCMAKE_CXX_COMPILER=${CMAKE_CXX_COMPILER})
 set_tests_properties(package.without_oiio.configure PROPERTIES

@@ -41,9 +41,9 @@ string(REPLACE "." "\\." v "${VERSION}")
 set(lib usr/${LIBDIR})
 check_deb(libplanet
   DEPENDS "libc6" "libstdc\\+\\+6" "libgeographiclib" "libtiff6" "libgeotiff5" "libzstd1"
-          "libsqlite3-0" "libdeflate0" "libpng16-16" "libjpeg62-turbo" "libopenimageio2\\.4"
+          "libsqlite3-0" "libdeflate0" "libpng16-16" "libjpeg62-turbo" "libopenimageio2\\.4" "libgdal32"
   FILES "${lib}/libplanet\\.so\\.${v}" "${lib}/libplanet\\.so\\.${so} -> libplanet\\.so\\.${v}"
-        "${lib}/libplanet/planet_oiio\\.so"
+        "${lib}/libplanet/planet_oiio\\.so" "${lib}/libplanet/planet_gdal\\.so"
   NOT_FILES "usr/include" "${lib}/libplanet\\.so " "usr/bin")
 check_deb(libplanet-dev
   DEPENDS "libplanet \\(= ${v}\\)"
