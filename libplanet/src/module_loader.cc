@@ -53,18 +53,20 @@ std::vector<std::string> Candidates(const ModuleSpec& m) {
   return places;
 }
 
-// The module's table (whose first member is its abi), kept loaded for the
-// process's life; null with `*tried` listing each place and why not.
-const void* LoadModule(const ModuleSpec& m, std::string* tried) {
+// The module's table, kept loaded for the process's life; null with
+// `*tried` listing each place and why not. The entry is called through its
+// own type (`const Api* ()`): a call through another is undefined.
+template <class Api>
+const Api* LoadModule(const ModuleSpec& m, std::string* tried) {
   for (const std::string& place : Candidates(m)) {
     std::string why;
     if (access(place.c_str(), F_OK) != 0) {
       why = "no such file";
     } else if (void* module = dlopen(place.c_str(), RTLD_NOW | RTLD_LOCAL)) {
-      using Entry = const void* (*)();
+      using Entry = const Api* (*)();
       auto entry = reinterpret_cast<Entry>(dlsym(module, m.symbol));
-      const void* api = entry ? entry() : nullptr;
-      if (api && *static_cast<const unsigned long long*>(api) == m.abi) return api;
+      const Api* api = entry ? entry() : nullptr;
+      if (api && api->abi == m.abi) return api;
       why = !entry ? std::string("no symbol ") + m.symbol : "built from another version of libplanet";
       dlclose(module);
     } else {
@@ -85,7 +87,7 @@ const OiioApi* LoadOiio() {
   const ModuleSpec m{"planet_oiio.so",        "PLANET_OIIO_MODULE",   PLANET_OIIO_BUILD_PATH,
                      PLANET_OIIO_INSTALL_PATH, PLANET_OIIO_FROM_BINDIR, kOiioApiSymbol, kOiioAbi};
   std::string tried;
-  if (const void* api = LoadModule(m, &tried)) return static_cast<const OiioApi*>(api);
+  if (const OiioApi* api = LoadModule<OiioApi>(m, &tried)) return api;
   throw std::runtime_error(
       "cannot read or write images: libplanet's OpenImageIO module planet_oiio.so was not found "
       "(install libplanet, or set PLANET_OIIO_MODULE to its path); tried:" +
@@ -99,7 +101,7 @@ const GdalApi* LoadGdal() {
   const ModuleSpec m{"planet_gdal.so",        "PLANET_GDAL_MODULE",   PLANET_GDAL_BUILD_PATH,
                      PLANET_GDAL_INSTALL_PATH, PLANET_GDAL_FROM_BINDIR, kGdalApiSymbol, kGdalAbi};
   std::string tried;
-  if (const void* api = LoadModule(m, &tried)) return static_cast<const GdalApi*>(api);
+  if (const GdalApi* api = LoadModule<GdalApi>(m, &tried)) return api;
   throw std::runtime_error(
       "cannot read rasters through GDAL: libplanet's GDAL module planet_gdal.so was not found "
       "(install libplanet, or set PLANET_GDAL_MODULE to its path); tried:" +
