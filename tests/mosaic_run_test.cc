@@ -19,6 +19,7 @@
 #include "planet/store.h"
 #include "raster_block.h"
 #include "temp_dir.h"
+#include "test_pyramid.h"
 #include "test_geotiff.h"
 
 namespace planet {
@@ -158,14 +159,8 @@ class MosaicRunTest : public TempDirTest {
     return o;
   }
 
-  // Every tile's stored bytes, by id.
   static std::map<std::uint64_t, std::vector<std::uint8_t>> Tiles(const std::string& pyramid) {
-    const auto store = TileStore::Open(pyramid);
-    std::map<std::uint64_t, std::vector<std::uint8_t>> out;
-    for (int l = 0; l <= store->manifest().max_level; ++l) {
-      for (std::uint64_t id : store->TileIds(l)) out[id] = *store->ReadBytes(TileKey::FromId(id));
-    }
-    return out;
+    return testing::TileBytes(pyramid);
   }
 
   // How many tiles of `a` differ from `b`'s (missing ones count).

@@ -14,6 +14,7 @@
 #include "planet/pyramid.h"
 #include "planet/vertical.h"
 #include "temp_dir.h"
+#include "test_pyramid.h"
 #include "test_geotiff.h"
 
 namespace planet {
@@ -137,12 +138,7 @@ class MosaicTest : public TempDirTest {
     return o;
   }
   static std::map<std::uint64_t, std::vector<std::uint8_t>> Tiles(const std::string& pyramid) {
-    const auto store = TileStore::Open(pyramid);
-    std::map<std::uint64_t, std::vector<std::uint8_t>> out;
-    for (int l = 0; l <= store->manifest().max_level; ++l) {
-      for (std::uint64_t id : store->TileIds(l)) out[id] = *store->ReadBytes(TileKey::FromId(id));
-    }
-    return out;
+    return testing::TileBytes(pyramid);
   }
 };
 

@@ -17,6 +17,7 @@
 #include "planet/raster.h"
 #include "planet/store.h"
 #include "temp_dir.h"
+#include "test_pyramid.h"
 
 namespace planet {
 namespace {
@@ -52,12 +53,7 @@ class RasterGdalTest : public TempDirTest {
     return Path("tiles.vrt");
   }
   static std::map<std::uint64_t, std::vector<std::uint8_t>> Tiles(const std::string& pyramid) {
-    const auto store = TileStore::Open(pyramid);
-    std::map<std::uint64_t, std::vector<std::uint8_t>> out;
-    for (int l = 0; l <= store->manifest().max_level; ++l) {
-      for (std::uint64_t id : store->TileIds(l)) out[id] = *store->ReadBytes(TileKey::FromId(id));
-    }
-    return out;
+    return testing::TileBytes(pyramid);
   }
   static std::string OpenError(const std::string& path) {
     try {

@@ -4,9 +4,12 @@
 
 #include <unistd.h>
 
+#include <cstdint>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "planet/pyramid.h"
 #include "planet/raster.h"
@@ -21,6 +24,17 @@ inline std::filesystem::path SuiteDir(const std::string& name) {
   std::filesystem::remove_all(dir);
   std::filesystem::create_directories(dir);
   return dir;
+}
+
+/// Every tile's stored bytes in the pyramid at `pyramid`, by tile id: for
+/// byte-identity checks between pyramids.
+inline std::map<std::uint64_t, std::vector<std::uint8_t>> TileBytes(const std::string& pyramid) {
+  const auto store = TileStore::Open(pyramid);
+  std::map<std::uint64_t, std::vector<std::uint8_t>> out;
+  for (int l = 0; l <= store->manifest().max_level; ++l) {
+    for (std::uint64_t id : store->TileIds(l)) out[id] = *store->ReadBytes(TileKey::FromId(id));
+  }
+  return out;
 }
 
 /// Builds the global ETOPO5 elevation pyramid at `output` (64 px tiles,

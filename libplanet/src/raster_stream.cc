@@ -38,6 +38,36 @@ struct FileCloser {
 };
 using File = std::unique_ptr<std::FILE, FileCloser>;
 
+// What both decoders share: the image's size and the row the decoder is
+// at; a read of rows it has passed starts it again from the top.
+class RowDecoder : public StreamPixels {
+ public:
+  // Reads the header and starts decoding at row 0: false (and *why) for a
+  // corrupt file; *usable false for one this reader does not take.
+  virtual bool Start(bool* usable, std::string* why) = 0;
+
+  bool ReadRows(int y0, int y1, unsigned char* out, std::string* why) final {
+    if (y0 < next_) {
+      bool usable = true;
+      if (!Start(&usable, why)) return false;
+    }
+    return Decode(y0, y1, out, why);
+  }
+  int next_row() const final { return next_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
+  int channels() const { return channels_; }
+
+ protected:
+  // Rows [y0, y1) from row next_ <= y0 on (rows before y0 decoded into
+  // scratch_ or skipped); on failure next_ passes the end, so that the next
+  // read starts again.
+  virtual bool Decode(int y0, int y1, unsigned char* out, std::string* why) = 0;
+
+  int width_ = 0, height_ = 0, channels_ = 0, next_ = 0;
+  std::vector<unsigned char> scratch_;
+};
+
 // ---------------------------------------------------------------------------
 // JPEG.
 
@@ -61,7 +91,7 @@ extern "C" void JpegEmitMessage(j_common_ptr c, int level) {
   if (level < 0 && c->err->msg_code == JWRN_JPEG_EOF) e->truncated = true;
 }
 
-class JpegStream final : public StreamPixels {
+class JpegStream final : public RowDecoder {
  public:
   JpegStream(File file, std::string path) : file_(std::move(file)), path_(std::move(path)) {
     cinfo_.err = jpeg_std_error(&error_.mgr);
@@ -74,9 +104,7 @@ class JpegStream final : public StreamPixels {
     if (created_) jpeg_destroy_decompress(&cinfo_);
   }
 
-  // Reads the header and starts decoding at row 0: false (and *why) for a
-  // corrupt file; *usable false for one this reader does not take.
-  bool Start(bool* usable, std::string* why) {
+  bool Start(bool* usable, std::string* why) override {
     *usable = true;
     if (setjmp(error_.jump)) {
       *why = error_.message;
@@ -111,21 +139,9 @@ class JpegStream final : public StreamPixels {
     return true;
   }
 
-  bool ReadRows(int y0, int y1, unsigned char* out, std::string* why) override {
-    if (y0 < next_) {
-      bool usable = true;
-      if (!Start(&usable, why)) return false;
-    }
-    return Decode(y0, y1, out, why);
-  }
-
-  int next_row() const override { return next_; }
-  int width() const { return width_; }
-  int height() const { return height_; }
-  int channels() const { return channels_; }
 
  private:
-  bool Decode(int y0, int y1, unsigned char* out, std::string* why) {
+  bool Decode(int y0, int y1, unsigned char* out, std::string* why) override {
     if (setjmp(error_.jump)) {
       *why = error_.message;
       next_ = height_ + 1;  // start again next time
@@ -155,8 +171,6 @@ class JpegStream final : public StreamPixels {
   jpeg_decompress_struct cinfo_{};
   JpegError error_{};
   bool created_ = false;
-  int width_ = 0, height_ = 0, channels_ = 0, next_ = 0;
-  std::vector<unsigned char> scratch_;
 };
 
 // ---------------------------------------------------------------------------
@@ -173,13 +187,12 @@ extern "C" void PngErrorFn(png_structp png, png_const_charp msg) {
 }
 extern "C" void PngWarningFn(png_structp, png_const_charp) {}
 
-class PngStream final : public StreamPixels {
+class PngStream final : public RowDecoder {
  public:
   PngStream(File file, std::string path) : file_(std::move(file)), path_(std::move(path)) {}
   ~PngStream() override { Destroy(); }
 
-  // Reads the header and starts decoding at row 0 (as Start of JPEG).
-  bool Start(bool* usable, std::string* why) {
+  bool Start(bool* usable, std::string* why) override {
     *usable = true;
     Destroy();
     png_ = png_create_read_struct(PNG_LIBPNG_VER_STRING, &error_, PngErrorFn, PngWarningFn);
@@ -215,22 +228,10 @@ class PngStream final : public StreamPixels {
     return true;
   }
 
-  bool ReadRows(int y0, int y1, unsigned char* out, std::string* why) override {
-    if (y0 < next_) {
-      bool usable = true;
-      if (!Start(&usable, why)) return false;
-    }
-    return Decode(y0, y1, out, why);
-  }
-
-  int next_row() const override { return next_; }
-  int width() const { return width_; }
-  int height() const { return height_; }
-  int channels() const { return channels_; }
   int depth() const { return depth_; }
 
  private:
-  bool Decode(int y0, int y1, unsigned char* out, std::string* why) {
+  bool Decode(int y0, int y1, unsigned char* out, std::string* why) override {
     const std::size_t row_bytes = static_cast<std::size_t>(width_) * channels_ * (depth_ / 8);
     if (y0 > next_) scratch_.resize(row_bytes);
     if (setjmp(png_jmpbuf(png_))) {
@@ -257,8 +258,7 @@ class PngStream final : public StreamPixels {
   png_structp png_ = nullptr;
   png_infop info_ = nullptr;
   PngError error_{};
-  int width_ = 0, height_ = 0, channels_ = 0, depth_ = 8, next_ = 0;
-  std::vector<unsigned char> scratch_;
+  int depth_ = 8;
 };
 
 }  // namespace
